@@ -1,0 +1,92 @@
+# dcmdt base configuration. Profiles in config/profiles/ override a few keys.
+# Units are in the key names. Values marked "paper" are Schütt et al. 2022 (Tables 2-5);
+# every deviation from the paper is explained in docs/engine.md.
+
+geometry:
+  lumen_radius_m: 0.020              # paper: inner diameter 0.040 m
+  segments: 10
+  rings_per_segment: 3
+  particles_per_ring: 25
+  ring_spacing_m: 6.283e-3           # paper r0; rings and bonds share it
+  rings_total: 100                   # 100 rings span the 0.622 m model (paper: 2,500 particles one layer)
+  fixed_row_indices: [0, 8, 16]      # the three longitudinal rows held fixed (haustra seams)
+  fixed_row_angle_deg: 90.0          # row 0 at the top of the lumen; the bottom lies inside a chamber
+  flexure_weir_top_over_R: 0.65      # hepatic flexure: a weir closing the lumen below z = 0.65 R (ours)
+  rigid_wall_spacing_m: 6.0e-3       # spacing of the particles of caps and weir
+
+fluid:
+  rho_kg_m3: {LOVIS: 1017.0, HIVIS: 1020.0}
+  viscosity_pa_s: {LOVIS: 0.026, HIVIS: 0.085}
+  power_law_K_pa_s_n: {LOVIS: 0.04, HIVIS: 0.20}
+  power_law_n: {LOVIS: 0.87, HIVIS: 0.74}
+  # Fluid volume per design fill level: the paper's particle counts x particle volume
+  # (11,507 and 18,076 particles of 1.302e-8 m3). Other fills: fill x lumen x compartment length.
+  volume_ml_by_fill: {0.6: 149.8, 0.8: 235.3}
+  gravity_m_s2: 9.81
+
+membrane:
+  particle_mass_kg: 3.89e-4          # paper
+  k_bond_n_m: 0.1                    # paper; LAMMPS bond harmonic K = k/2
+  k_tether_n_m: 0.012                # paper; replaced by drive_stiffness_n_m (see below)
+  damping_kg_s: 0.01                 # paper
+  # Radial support/drive spring (ours): each membrane particle is pulled radially towards its
+  # target radius R(1 - occlusion_target). Needed because the paper's tethers cannot carry the
+  # fluid's weight (SPEC 1.2); it is the proportional part of the segment's force controller.
+  drive_stiffness_n_m: 40.0
+  drive_damping_kg_s: 0.15
+
+motility:
+  pattern: ppw                       # ppw | table
+  speed_m_s: {slow: 0.004, fast: 0.008}
+  relaxation_occlusion: -0.20
+  contraction_occlusion: 0.60
+  # Phase durations of one segment's cycle in units of the segment delay L_segment / speed.
+  relax_phase: 0.5                   # 0 -> -0.2
+  relaxed_hold_phase: 0.5            # holds -0.2 while the previous segment contracts
+  contract_phase: 0.5                # -0.2 -> +0.6
+  contracted_hold_phase: 0.0
+  slow_relax_phase: 1.0              # +0.6 -> 0, slower than contraction (viscoelastic wall)
+  start_s: 0.0                       # wave start after the settling phase
+  table_csv: null                    # pattern=table: CSV with columns time_s, segment, occlusion
+
+numerics:
+  consistent:
+    c0_m_s: 5.0
+    density: summation               # sph/rhosum every step (continuity is unstable here: docs/engine.md)
+    viscosity: morris                # physical (laminar) viscosity
+    h_over_spacing: 2.4              # kernel support / fluid spacing
+    cfl: 0.25                        # dt <= cfl * h / c0
+    hydrostatic_initial_density: false
+    density_bound: 0.05              # health stop beyond this density deviation
+  paper:
+    c0_m_s: 0.1
+    density: summation               # sph/rhosum with h_density
+    viscosity: monaghan              # alpha from nu = alpha h c0 / 10 (paper eq. 11)
+    h_over_spacing: 4.005            # h_M = 9.42 mm at 2.352 mm spacing
+    h_density_over_spacing: 2.003    # h = 4.71 mm
+    dt_s: 5.0e-4
+    hydrostatic_initial_density: false
+    density_bound: 3.0               # c0 = 0.1 m/s compresses the fluid ~2x: reported, not hidden
+  wall:
+    potential: soft                  # soft (paper) | wca (repulsive Lennard-Jones)
+    cutoff_over_ring_spacing: 1.5    # soft repulsion range; blocks the 5 x 6.3 mm membrane gaps
+    force_safety: 4.0                # peak wall force / (rho g 2R spacing^2)
+    friction_over_viscosity: 1.0     # no-slip drag gamma, in units of the fluid's SPH viscous coupling
+  settle_s: 1.5                      # damped settling (3 stages, damping 1, 0.1, 0.01x) before the wave
+  settle_damping_kg_s_per_kg: 200.0  # fix viscous gamma / particle mass during settling
+
+resolution:
+  fluid_spacing_m: 4.0e-3
+
+run:
+  speed: slow
+  fluid: LOVIS
+  fill: 0.6
+  numerics: consistent
+  duration_s: 60.0
+  output_interval_s: 0.25            # fluid state (paper: 0.25 s)
+  ovito_interval_s: 1.0
+  checkpoint_interval_s: 5.0
+  thermo_interval_s: 0.05
+  leak_tolerance_particles: 0
+  seed: 20220113

@@ -1,0 +1,121 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: dcmdt configuration (config/config.yaml merged with a profile)
+type: object
+additionalProperties: false
+required: [geometry, fluid, membrane, motility, numerics, resolution, run]
+definitions:
+  positive: {type: number, exclusiveMinimum: 0}
+  nonneg: {type: number, minimum: 0}
+  per_fluid:
+    type: object
+    additionalProperties: false
+    required: [LOVIS, HIVIS]
+    properties:
+      LOVIS: {type: number, exclusiveMinimum: 0}
+      HIVIS: {type: number, exclusiveMinimum: 0}
+  numerics_set:
+    type: object
+    additionalProperties: false
+    required: [c0_m_s, density, viscosity, h_over_spacing, hydrostatic_initial_density, density_bound]
+    properties:
+      c0_m_s: {type: number, exclusiveMinimum: 0}
+      density: {enum: [continuity, summation]}
+      viscosity: {enum: [morris, monaghan]}
+      h_over_spacing: {type: number, minimum: 1.2, maximum: 6}
+      h_density_over_spacing: {type: number, minimum: 1.2, maximum: 6}
+      cfl: {type: number, exclusiveMinimum: 0, maximum: 0.5}
+      dt_s: {type: number, exclusiveMinimum: 0, maximum: 0.01}
+      hydrostatic_initial_density: {type: boolean}
+      density_bound: {type: number, exclusiveMinimum: 0}
+properties:
+  geometry:
+    type: object
+    additionalProperties: false
+    properties:
+      lumen_radius_m: {$ref: "#/definitions/positive"}
+      segments: {type: integer, minimum: 1, maximum: 30}
+      rings_per_segment: {type: integer, minimum: 1}
+      particles_per_ring: {type: integer, minimum: 6}
+      ring_spacing_m: {$ref: "#/definitions/positive"}
+      rings_total: {type: integer, minimum: 2}
+      fixed_row_indices: {type: array, items: {type: integer, minimum: 0}}
+      fixed_row_angle_deg: {type: number}
+      flexure_weir_top_over_R: {type: number, exclusiveMinimum: -1, exclusiveMaximum: 1}
+      rigid_wall_spacing_m: {$ref: "#/definitions/positive"}
+  fluid:
+    type: object
+    additionalProperties: false
+    properties:
+      rho_kg_m3: {$ref: "#/definitions/per_fluid"}
+      viscosity_pa_s: {$ref: "#/definitions/per_fluid"}
+      power_law_K_pa_s_n: {$ref: "#/definitions/per_fluid"}
+      power_law_n: {$ref: "#/definitions/per_fluid"}
+      volume_ml_by_fill:
+        type: object
+        additionalProperties: {type: number, exclusiveMinimum: 0}
+      gravity_m_s2: {$ref: "#/definitions/nonneg"}
+  membrane:
+    type: object
+    additionalProperties: false
+    properties:
+      particle_mass_kg: {$ref: "#/definitions/positive"}
+      k_bond_n_m: {$ref: "#/definitions/nonneg"}
+      k_tether_n_m: {$ref: "#/definitions/nonneg"}
+      damping_kg_s: {$ref: "#/definitions/nonneg"}
+      drive_stiffness_n_m: {$ref: "#/definitions/positive"}
+      drive_damping_kg_s: {$ref: "#/definitions/nonneg"}
+  motility:
+    type: object
+    additionalProperties: false
+    properties:
+      pattern: {enum: [ppw, table]}
+      speed_m_s:
+        type: object
+        additionalProperties: {type: number, exclusiveMinimum: 0}
+        minProperties: 1
+      relaxation_occlusion: {type: number, minimum: -0.9, maximum: 0}
+      contraction_occlusion: {type: number, minimum: 0, maximum: 0.95}
+      relax_phase: {$ref: "#/definitions/positive"}
+      relaxed_hold_phase: {$ref: "#/definitions/nonneg"}
+      contract_phase: {$ref: "#/definitions/positive"}
+      contracted_hold_phase: {$ref: "#/definitions/nonneg"}
+      slow_relax_phase: {$ref: "#/definitions/positive"}
+      start_s: {$ref: "#/definitions/nonneg"}
+      table_csv: {type: [string, "null"]}
+  numerics:
+    type: object
+    additionalProperties: false
+    required: [consistent, paper, wall, settle_s, settle_damping_kg_s_per_kg]
+    properties:
+      consistent: {$ref: "#/definitions/numerics_set"}
+      paper: {$ref: "#/definitions/numerics_set"}
+      wall:
+        type: object
+        additionalProperties: false
+        properties:
+          potential: {enum: [soft, wca]}
+          cutoff_over_ring_spacing: {type: number, minimum: 0.3, maximum: 2}
+          force_safety: {$ref: "#/definitions/positive"}
+          friction_over_viscosity: {$ref: "#/definitions/nonneg"}
+      settle_s: {$ref: "#/definitions/nonneg"}
+      settle_damping_kg_s_per_kg: {$ref: "#/definitions/nonneg"}
+  resolution:
+    type: object
+    additionalProperties: false
+    properties:
+      fluid_spacing_m: {type: number, minimum: 1.0e-3, maximum: 1.0e-2}
+  run:
+    type: object
+    additionalProperties: false
+    properties:
+      speed: {type: string}
+      fluid: {enum: [LOVIS, HIVIS]}
+      fill: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      numerics: {enum: [consistent, paper]}
+      duration_s: {type: number, exclusiveMinimum: 0}
+      output_interval_s: {$ref: "#/definitions/positive"}
+      ovito_interval_s: {$ref: "#/definitions/positive"}
+      checkpoint_interval_s: {$ref: "#/definitions/positive"}
+      thermo_interval_s: {$ref: "#/definitions/positive"}
+      leak_tolerance_particles: {type: integer, minimum: 0}
+      seed: {type: integer, minimum: 0}

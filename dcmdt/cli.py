@@ -1,0 +1,143 @@
+"""Command line: `dcmdt geometry` and `dcmdt simulate`.
+
+Every argument is validated (and merged into the validated config) before LAMMPS starts; a bad
+value stops with a message naming the argument, the value and what is allowed.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+from . import geometry as geo
+from .config import PROFILES, ConfigError, load_config, resolve
+
+
+def _positive_float(name: str):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"value {text!r}; allowed: a number > 0")
+        if not math.isfinite(value) or value <= 0:
+            raise argparse.ArgumentTypeError(f"value {text!r}; allowed: a number > 0")
+        return value
+    return parse
+
+
+def _fill(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not (0.0 < value < 1.0):
+        raise argparse.ArgumentTypeError(f"value {text!r}; allowed: a fraction "
+                                         "of the lumen cross-section in (0, 1), e.g. 0.6 or 0.8")
+    return value
+
+
+def _ranks(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"value {text!r}; allowed: an integer >= 1")
+    return value
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # exit 2 with the message alone (no usage dump)
+        self.exit(2, f"dcmdt: error: {message}\n")
+
+
+def _speed_override(speed: str) -> dict:
+    """--speed: a named wave of the config (slow, fast) or a wave speed in cm/s."""
+    try:
+        value = float(speed)
+    except ValueError:
+        return {"run": {"speed": speed}}
+    if not math.isfinite(value) or value <= 0:
+        raise ConfigError(f"argument --speed has value {speed!r}; allowed: slow, fast or a wave "
+                          "speed in cm/s > 0")
+    name = f"{value:g}cm_s"
+    return {"run": {"speed": name}, "motility": {"speed_m_s": {name: value / 100.0}}}
+
+
+def _merge(a: dict, b: dict) -> dict:
+    out = dict(a)
+    for k, v in b.items():
+        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="dcmdt", description="Digital twin of the Dynamic Colon Model")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    g = sub.add_parser("geometry", help="particle counts and fluid volume of a profile")
+    g.add_argument("--profile", choices=PROFILES, default="quick")
+    g.add_argument("--fill", type=_fill, default=0.6)
+    g.add_argument("--json", action="store_true", help="print JSON")
+
+    s = sub.add_parser("simulate", help="run the twin in LAMMPS")
+    s.add_argument("--profile", choices=PROFILES, default="quick")
+    s.add_argument("--speed", default="slow", help="slow, fast or a wave speed in cm/s")
+    s.add_argument("--fluid", choices=("LOVIS", "HIVIS"), default="LOVIS")
+    s.add_argument("--fill", type=_fill, default=0.6)
+    s.add_argument("--numerics", choices=("consistent", "paper"), default=None,
+                   help="numerics set (default: the profile's)")
+    s.add_argument("--duration", type=_positive_float("--duration"), default=None,
+                   help="simulated seconds after the settling phase (default: the profile's)")
+    s.add_argument("--ranks", type=_ranks, default=1, help="MPI ranks")
+    s.add_argument("--resume", action="store_true", help="continue an interrupted run in --out")
+    s.add_argument("--out", required=True, type=Path)
+    s.add_argument("--quiet", action="store_true")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        if args.command == "geometry":
+            cfg = load_config(args.profile, {"run": {"fill": args.fill}})
+            p = resolve(cfg)
+            summary = geo.build(p.geometry, p.numerics, p.fluid.volume_ml).summary(p.geometry)
+            summary.update(profile=args.profile, fill=args.fill)
+            if args.json:
+                print(json.dumps(summary, indent=2))
+            else:
+                for k, v in summary.items():
+                    print(f"{k:32s} {v}")
+            return 0
+        overrides: dict = {"run": {"fluid": args.fluid, "fill": args.fill}}
+        overrides = _merge(overrides, _speed_override(args.speed))
+        if args.numerics:
+            overrides["run"]["numerics"] = args.numerics
+        if args.duration:
+            overrides["run"]["duration_s"] = args.duration
+        cfg = load_config(args.profile, overrides)
+        p = resolve(cfg)
+        from .runner import SimulationUnstable, simulate
+        try:
+            status = simulate(p, cfg, args.out, ranks=args.ranks, resume=args.resume,
+                              quiet=args.quiet)
+        except SimulationUnstable as exc:
+            print(f"dcmdt: simulation stopped: {exc}", file=sys.stderr)
+            return 3
+        print(json.dumps({k: status[k] for k in ("status", "max_density_deviation",
+                                                  "leaked_particles", "lost_particles",
+                                                  "wall_seconds")}))
+        return 0
+    except ConfigError as exc:
+        print(f"dcmdt: error: {exc}", file=sys.stderr)
+        return 2
+    except ValueError as exc:
+        print(f"dcmdt: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,302 @@
+"""Configuration: load config/config.yaml + a profile, validate, map to typed parameters.
+
+This is the one place that turns the config tree into frozen dataclasses. Everything the
+engine uses is derived here (kernel support, time step, wall force constants), so that a
+run's `run.json` can record the fully resolved parameters.
+"""
+from __future__ import annotations
+
+import copy
+import dataclasses
+import hashlib
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+import jsonschema
+import yaml
+
+CONFIG_DIR = Path(__file__).resolve().parent.parent / "config"
+PROFILES = ("test", "quick", "paper")
+
+
+class ConfigError(ValueError):
+    """An invalid configuration value or CLI argument; raised before any simulation starts."""
+
+
+def _deep_merge(base: dict, override: Mapping) -> dict:
+    out = copy.deepcopy(base)
+    for key, value in override.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), dict):
+            out[key] = _deep_merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def _format_schema_error(err: jsonschema.ValidationError) -> str:
+    key = ".".join(str(p) for p in err.absolute_path) or "<root>"
+    allowed = {
+        "enum": lambda v: f"one of {v}",
+        "minimum": lambda v: f">= {v}",
+        "maximum": lambda v: f"<= {v}",
+        "exclusiveMinimum": lambda v: f"> {v}",
+        "exclusiveMaximum": lambda v: f"< {v}",
+        "type": lambda v: f"of type {v}",
+        "additionalProperties": lambda v: "only the keys listed in config/schema.yaml",
+        "required": lambda v: f"the keys {v}",
+    }.get(err.validator, lambda v: f"{err.validator} {v}")(err.validator_value)
+    if err.validator == "additionalProperties":
+        return f"config: unknown key under '{key}': {err.message}; allowed: {allowed}"
+    return f"config key '{key}' has value {err.instance!r}; allowed: {allowed}"
+
+
+def load_config(profile: str = "quick", overrides: Mapping | None = None,
+                config_path: Path | None = None) -> dict:
+    """Base config merged with `config/profiles/<profile>.yaml` and `overrides`, validated."""
+    if profile not in PROFILES:
+        raise ConfigError(f"profile {profile!r} does not exist; allowed: one of {list(PROFILES)}")
+    base = yaml.safe_load((config_path or CONFIG_DIR / "config.yaml").read_text())
+    prof = yaml.safe_load((CONFIG_DIR / "profiles" / f"{profile}.yaml").read_text()) or {}
+    cfg = _deep_merge(_deep_merge(base, prof), overrides or {})
+    cfg["profile"] = profile
+    validate_config(cfg)
+    return cfg
+
+
+def validate_config(cfg: Mapping) -> None:
+    schema = yaml.safe_load((CONFIG_DIR / "schema.yaml").read_text())
+    body = {k: v for k, v in cfg.items() if k != "profile"}
+    errors = sorted(jsonschema.Draft202012Validator(schema).iter_errors(body),
+                    key=lambda e: list(e.absolute_path))
+    if errors:
+        raise ConfigError("; ".join(_format_schema_error(e) for e in errors))
+    run = cfg["run"]
+    speeds = cfg["motility"]["speed_m_s"]
+    if run["speed"] not in speeds:
+        raise ConfigError(f"config key 'run.speed' has value {run['speed']!r}; "
+                          f"allowed: one of {sorted(speeds)}")
+    ppr = cfg["geometry"]["particles_per_ring"]
+    bad = [i for i in cfg["geometry"]["fixed_row_indices"] if i >= ppr]
+    if bad:
+        raise ConfigError(f"config key 'geometry.fixed_row_indices' has values {bad}; "
+                          f"allowed: integers < particles_per_ring ({ppr})")
+    if cfg["motility"]["pattern"] == "table" and not cfg["motility"].get("table_csv"):
+        raise ConfigError("config key 'motility.table_csv' has value None; allowed: a CSV path "
+                          "when motility.pattern is 'table'")
+
+
+def config_hash(cfg: Mapping) -> str:
+    return hashlib.sha256(json.dumps(cfg, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+# ---------------------------------------------------------------------------------------------
+# Typed parameters
+
+
+@dataclass(frozen=True)
+class GeometryParams:
+    lumen_radius_m: float
+    segments: int
+    rings_per_segment: int
+    particles_per_ring: int
+    ring_spacing_m: float
+    rings_total: int
+    fixed_row_indices: tuple[int, ...]
+    fixed_row_angle_deg: float
+    flexure_weir_top_over_R: float
+    rigid_wall_spacing_m: float
+
+    @property
+    def compartment_rings(self) -> int:
+        """Rings of the DCM compartment: segments x rings + one ring between segments."""
+        return self.segments * self.rings_per_segment + (self.segments - 1)
+
+    @property
+    def segment_length_m(self) -> float:
+        return (self.rings_per_segment + 1) * self.ring_spacing_m
+
+    @property
+    def weir_x_m(self) -> float:
+        """The hepatic-flexure weir stands at the first ring after the compartment."""
+        return (self.compartment_rings + 1) * self.ring_spacing_m
+
+    @property
+    def model_length_m(self) -> float:
+        return (self.rings_total + 1) * self.ring_spacing_m
+
+    def segment_centre_x_m(self, segment: int) -> float:
+        """Centre (x) of 1-based `segment`: its middle ring."""
+        first_ring = (segment - 1) * (self.rings_per_segment + 1)
+        return (first_ring + 1 + (self.rings_per_segment - 1) / 2) * self.ring_spacing_m
+
+
+@dataclass(frozen=True)
+class FluidParams:
+    name: str
+    rho0_kg_m3: float
+    viscosity_pa_s: float
+    power_law_K_pa_s_n: float
+    power_law_n: float
+    volume_ml: float
+    gravity_m_s2: float
+
+    @property
+    def kinematic_viscosity_m2_s(self) -> float:
+        return self.viscosity_pa_s / self.rho0_kg_m3
+
+
+@dataclass(frozen=True)
+class MembraneParams:
+    particle_mass_kg: float
+    k_bond_n_m: float
+    k_tether_n_m: float
+    damping_kg_s: float
+    drive_stiffness_n_m: float
+    drive_damping_kg_s: float
+
+
+@dataclass(frozen=True)
+class MotilityParams:
+    pattern: str
+    speed_name: str
+    speed_m_s: float
+    relaxation_occlusion: float
+    contraction_occlusion: float
+    relax_phase: float
+    relaxed_hold_phase: float
+    contract_phase: float
+    contracted_hold_phase: float
+    slow_relax_phase: float
+    start_s: float
+    table_csv: str | None
+
+
+@dataclass(frozen=True)
+class NumericsParams:
+    name: str
+    c0_m_s: float
+    density: str
+    viscosity: str
+    fluid_spacing_m: float
+    h_m: float                  # kernel support of pressure/viscosity (LAMMPS pair cutoff)
+    h_density_m: float          # kernel support of sph/rhosum (summation density only)
+    dt_s: float
+    monaghan_alpha: float       # used when viscosity == monaghan
+    hydrostatic_initial_density: bool
+    density_bound: float
+    wall_potential: str         # soft: A[1 + cos(pi r / rc)];  wca: repulsive LJ, cutoff rc
+    wall_cutoff_m: float
+    wall_soft_A_J: float        # A (soft) or epsilon (wca)
+    wall_friction_gamma_kg_s: float
+    settle_s: float
+    settle_damping_per_s: float
+
+
+@dataclass(frozen=True)
+class RunParams:
+    profile: str
+    duration_s: float
+    output_interval_s: float
+    ovito_interval_s: float
+    checkpoint_interval_s: float
+    thermo_interval_s: float
+    leak_tolerance_particles: int
+    seed: int
+
+
+@dataclass(frozen=True)
+class SimulationParams:
+    geometry: GeometryParams
+    fluid: FluidParams
+    membrane: MembraneParams
+    motility: MotilityParams
+    numerics: NumericsParams
+    run: RunParams
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+def fluid_volume_ml(cfg: Mapping, fill: float) -> float:
+    """Fluid volume for a fill level: the paper's counts where given, else fill x lumen."""
+    table = {float(k): float(v) for k, v in cfg["fluid"]["volume_ml_by_fill"].items()}
+    for level, volume in table.items():
+        if math.isclose(level, fill, abs_tol=1e-9):
+            return volume
+    g = geometry_params(cfg)
+    lumen_ml = math.pi * g.lumen_radius_m ** 2 * g.compartment_rings * g.ring_spacing_m * 1e6
+    return fill * lumen_ml
+
+
+def geometry_params(cfg: Mapping) -> GeometryParams:
+    g = dict(cfg["geometry"])
+    g["fixed_row_indices"] = tuple(g["fixed_row_indices"])
+    return GeometryParams(**g)
+
+
+def _time_step(spacing: float, h: float, c0: float, nu: float, cfl: float,
+               output_interval: float) -> float:
+    """Largest dt within the acoustic CFL and viscous limits that divides the output interval."""
+    dt_max = min(cfl * h / c0, 0.125 * h * h / nu)
+    n = math.ceil(output_interval / dt_max - 1e-9)
+    return output_interval / n
+
+
+def resolve(cfg: Mapping) -> SimulationParams:
+    """Map a validated config to the engine's typed, fully derived parameters."""
+    run_cfg = cfg["run"]
+    geometry = geometry_params(cfg)
+    fname = run_cfg["fluid"]
+    f = cfg["fluid"]
+    fluid = FluidParams(
+        name=fname, rho0_kg_m3=f["rho_kg_m3"][fname], viscosity_pa_s=f["viscosity_pa_s"][fname],
+        power_law_K_pa_s_n=f["power_law_K_pa_s_n"][fname], power_law_n=f["power_law_n"][fname],
+        volume_ml=fluid_volume_ml(cfg, run_cfg["fill"]), gravity_m_s2=f["gravity_m_s2"])
+    membrane = MembraneParams(**cfg["membrane"])
+    m = cfg["motility"]
+    motility = MotilityParams(
+        pattern=m["pattern"], speed_name=run_cfg["speed"], speed_m_s=m["speed_m_s"][run_cfg["speed"]],
+        **{k: m[k] for k in ("relaxation_occlusion", "contraction_occlusion", "relax_phase",
+                             "relaxed_hold_phase", "contract_phase", "contracted_hold_phase",
+                             "slow_relax_phase", "start_s", "table_csv")})
+    nset = cfg["numerics"][run_cfg["numerics"]]
+    spacing = cfg["resolution"]["fluid_spacing_m"]
+    h = nset["h_over_spacing"] * spacing
+    nu = fluid.kinematic_viscosity_m2_s
+    if "dt_s" in nset:
+        dt = nset["dt_s"]
+    else:
+        dt = _time_step(spacing, h, nset["c0_m_s"], nu, nset.get("cfl", 0.1),
+                        run_cfg["output_interval_s"])
+    # Monaghan's alpha for the target kinematic viscosity, nu = alpha h c0 / 10 (paper eq. 11).
+    alpha = 10.0 * nu / (h * nset["c0_m_s"])
+    wall = cfg["numerics"]["wall"]
+    rc = wall["cutoff_over_ring_spacing"] * geometry.ring_spacing_m
+    # Soft wall E = A[1 + cos(pi r / rc)] peaks at F = pi A / rc; it must hold the pressure of a
+    # full lumen of fluid acting on one fluid particle's face (SPEC 1.5: scale with the weight).
+    p_max = fluid.rho0_kg_m3 * fluid.gravity_m_s2 * 2 * geometry.lumen_radius_m
+    wall_force = wall["force_safety"] * p_max * spacing ** 2
+    if wall["potential"] == "soft":
+        soft_A = wall_force * rc / math.pi
+    else:   # WCA force at r = sigma is 24 eps / sigma
+        soft_A = wall_force * (rc / 2 ** (1 / 6)) / 24.0
+    # No-slip drag: a pairwise friction gamma comparable to the viscous coupling of a fluid pair,
+    # ~ eta * spacing (force per relative velocity across one spacing).
+    gamma = wall["friction_over_viscosity"] * fluid.viscosity_pa_s * spacing * 10.0
+    numerics = NumericsParams(
+        name=run_cfg["numerics"], c0_m_s=nset["c0_m_s"], density=nset["density"],
+        viscosity=nset["viscosity"], fluid_spacing_m=spacing, h_m=h,
+        h_density_m=nset.get("h_density_over_spacing", nset["h_over_spacing"]) * spacing,
+        dt_s=dt, monaghan_alpha=alpha,
+        hydrostatic_initial_density=nset["hydrostatic_initial_density"],
+        density_bound=nset["density_bound"], wall_potential=wall["potential"], wall_cutoff_m=rc, wall_soft_A_J=soft_A,
+        wall_friction_gamma_kg_s=gamma, settle_s=cfg["numerics"]["settle_s"],
+        settle_damping_per_s=cfg["numerics"]["settle_damping_kg_s_per_kg"])
+    run = RunParams(profile=cfg.get("profile", "custom"),
+                    **{k: run_cfg[k] for k in ("duration_s", "output_interval_s", "ovito_interval_s",
+                                               "checkpoint_interval_s", "thermo_interval_s",
+                                               "leak_tolerance_particles", "seed")})
+    return SimulationParams(geometry, fluid, membrane, motility, numerics, run)

@@ -1,0 +1,77 @@
+"""Locate the LAMMPS executable of the `lammps[mpi]` wheel and the MPICH it needs.
+
+The wheel's `lmp` links `libmpi.so.12`, which the `mpich` wheel installs into the
+environment's `lib/`. We find both from package metadata, so no user exports anything.
+"""
+from __future__ import annotations
+
+import functools
+import os
+import re
+import shutil
+import subprocess
+import sys
+from importlib import metadata
+from pathlib import Path
+
+
+class LammpsNotFound(RuntimeError):
+    pass
+
+
+@functools.lru_cache(maxsize=1)
+def mpich_lib_dir() -> Path:
+    try:
+        files = metadata.files("mpich") or []
+    except metadata.PackageNotFoundError as exc:
+        raise LammpsNotFound("the 'mpich' package is not installed; reinstall dcmdt "
+                             "(pip install -e .) so that lammps[mpi] brings it") from exc
+    for f in files:
+        if "libmpi.so" in str(f):
+            return Path(f.locate()).resolve().parent
+    raise LammpsNotFound("the 'mpich' package has no libmpi.so")
+
+
+@functools.lru_cache(maxsize=1)
+def lmp_binary() -> Path:
+    try:
+        import lammps  # noqa: F401  (only to find the package directory)
+    except ImportError as exc:
+        raise LammpsNotFound("the 'lammps' package is not installed") from exc
+    path = Path(lammps.__file__).resolve().parent / "lmp"
+    if not path.exists():
+        raise LammpsNotFound(f"no LAMMPS executable at {path}")
+    return path
+
+
+@functools.lru_cache(maxsize=1)
+def mpiexec() -> Path:
+    candidates = [Path(sys.prefix) / "bin" / "mpiexec", Path(sys.executable).parent / "mpiexec"]
+    for c in candidates:
+        if c.exists():
+            return c
+    found = shutil.which("mpiexec")
+    if found:
+        return Path(found)
+    raise LammpsNotFound("no mpiexec found beside the Python interpreter (mpich wheel)")
+
+
+def environment() -> dict[str, str]:
+    env = dict(os.environ)
+    lib = str(mpich_lib_dir())
+    env["LD_LIBRARY_PATH"] = lib + (":" + env["LD_LIBRARY_PATH"] if env.get("LD_LIBRARY_PATH") else "")
+    env.setdefault("OMP_NUM_THREADS", "1")
+    return env
+
+
+def command(input_file: str, log_file: str, ranks: int) -> list[str]:
+    return [str(mpiexec()), "-n", str(ranks), str(lmp_binary()), "-in", input_file,
+            "-log", log_file, "-nocite"]
+
+
+@functools.lru_cache(maxsize=1)
+def lammps_version() -> str:
+    out = subprocess.run([str(lmp_binary()), "-h"], capture_output=True, text=True,
+                         env=environment(), timeout=60).stdout
+    m = re.search(r"Large-scale Atomic/Molecular Massively Parallel Simulator - (.+)", out)
+    return m.group(1).strip() if m else "unknown"

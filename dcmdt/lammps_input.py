@@ -1,0 +1,223 @@
+"""LAMMPS input generation from typed parameters (no physics decided here that config.py did not).
+
+Model in LAMMPS terms:
+- fluid (type 1): SPH, `fix sph`, gravity; Tait EOS; Morris (physical) or Monaghan viscosity;
+  continuity density (consistent numerics) or `sph/rhosum` (paper numerics).
+- membrane (types 2 driven, 3 passive): harmonic bonds (K = k/2), tether `spring/self` (K = k),
+  damping `fix viscous`, and per segment a radial PD force towards the target radius
+  R_p - occlusion(t) R: the segment's force controller (SPEC 1.3).
+- rigid wall (type 4): fixed rows, caps, weir, drain tank; never integrated.
+- wall-fluid: `soft` repulsion (SPEC 1.5) plus `dpd/ext/tstat` at T = 0, a pairwise drag on the
+  relative velocity along and across the pair axis (no random force): the no-slip coupling.
+
+The run is split into chunks; after each, a restart file is written and announced on stdout
+("DCMDT_CHECKPOINT step file"), so that an interrupted run resumes from the last chunk.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import geometry as geo
+from .config import SimulationParams
+from .motility import Schedule, lammps_variables
+
+MOBILE_TYPES = (geo.DRIVEN, geo.PASSIVE)
+SETTLE_STAGES = 3
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Step bookkeeping of a run: every interval is a whole number of time steps."""
+    dt_s: float
+    settle_steps: int
+    total_steps: int
+    output_every: int
+    ovito_every: int
+    thermo_every: int
+    chunk_ends: tuple[int, ...]        # last step of each chunk (checkpoint steps)
+
+
+def make_plan(p: SimulationParams) -> Plan:
+    dt = p.numerics.dt_s
+    steps = lambda seconds: max(1, int(round(seconds / dt)))
+    settle = int(round(p.numerics.settle_s / dt))
+    total = settle + steps(p.run.duration_s)
+    every_ckpt = steps(p.run.checkpoint_interval_s)
+    ends = list(range(settle + every_ckpt, total, every_ckpt)) + [total]
+    if settle:
+        # settling in SETTLE_STAGES chunks whose damping falls by 10x each (a gentle release)
+        ends = [round(settle * (i + 1) / SETTLE_STAGES) for i in range(SETTLE_STAGES)] + ends
+    return Plan(dt, settle, total, steps(p.run.output_interval_s), steps(p.run.ovito_interval_s),
+                steps(p.run.thermo_interval_s), tuple(ends))
+
+
+def write_data(path: Path, particles: geo.Particles, p: SimulationParams) -> None:
+    """LAMMPS data file, atom_style hybrid sph bond: id type x y z rho esph cv molecule."""
+    pos = particles.position_m
+    n = pos.shape[0]
+    R_p = particles.membrane_radius_m
+    lo = pos.min(axis=0) - 0.03
+    hi = pos.max(axis=0) + 0.03
+    rho = np.full(n, p.fluid.rho0_kg_m3)
+    fluid = particles.atom_type == geo.FLUID
+    if p.numerics.hydrostatic_initial_density:
+        rho[fluid] = geo.hydrostatic_density(pos[fluid, 2], particles.fluid_level_z_m,
+                                             p.fluid.rho0_kg_m3, p.numerics.c0_m_s,
+                                             p.fluid.gravity_m_s2)
+    fluid_mass = p.fluid.rho0_kg_m3 * particles.fluid_spacing_m ** 3
+    lines = ["dcmdt system (SI units)", "",
+             f"{n} atoms", "4 atom types", f"{particles.bonds.shape[0]} bonds", "2 bond types", "",
+             f"{lo[0]:.6f} {hi[0]:.6f} xlo xhi", f"{lo[1]:.6f} {hi[1]:.6f} ylo yhi",
+             f"{lo[2]:.6f} {hi[2]:.6f} zlo zhi", "", "Masses", "",
+             f"1 {fluid_mass:.6e}"]
+    # Wall types carry an SPH mass (their share of the density summation, filling the soft
+    # wall's exclusion layer); their inertia is the per-atom mass set in the input script.
+    lines += [f"{t} {wall_sph_mass(particles, p):.6e}" for t in (2, 3, 4)]
+    lines += ["", "Atoms # hybrid", ""]
+    lines += [f"{i + 1} {t} {x:.7f} {y:.7f} {z:.7f} {r:.6f} 0.0 1.0 {s}"
+              for i, (t, (x, y, z), r, s) in enumerate(zip(particles.atom_type, pos, rho,
+                                                           particles.segment))]
+    lines += ["", "Bonds", ""]
+    lines += [f"{k + 1} {bt} {i + 1} {j + 1}" for k, (bt, i, j) in enumerate(particles.bonds)]
+    path.write_text("\n".join(lines) + "\n")
+    del R_p
+
+
+def wall_sph_mass(particles: geo.Particles, p: SimulationParams) -> float:
+    """SPH mass of a wall particle: the fluid mass of the exclusion layer it stands for,
+    rho0 x (area per ring particle) x (distance from wall particles to the fluid's boundary
+    + half a fluid spacing), so the summation density near the wall sees a full kernel."""
+    g = p.geometry
+    area = 2 * math.pi * particles.membrane_radius_m / g.particles_per_ring * g.ring_spacing_m
+    return p.fluid.rho0_kg_m3 * area * p.numerics.wall_cutoff_m
+
+
+def _pair_section(p: SimulationParams) -> list[str]:
+    n = p.numerics
+    fluid = p.fluid
+    rc = n.wall_cutoff_m
+    styles = []
+    if n.density == "summation":
+        styles.append("sph/rhosum 1")
+    styles.append("sph/taitwater/morris" if n.viscosity == "morris" else "sph/taitwater")
+    wall_style = f"soft {rc:.6e}" if n.wall_potential == "soft" else f"lj/cut {rc:.6e}"
+    styles += [wall_style, f"dpd/ext/tstat 0.0 0.0 {rc:.6e} {p.run.seed}"]
+    out = [f"pair_style hybrid/overlay {' '.join(styles)}"]
+    if n.density == "summation":
+        out.append(f"pair_coeff 1 1 sph/rhosum {n.h_density_m:.6e}")
+        for t in (2, 3, 4):
+            out.append(f"pair_coeff 1 {t} sph/rhosum {n.h_density_m:.6e}")
+    visc = fluid.viscosity_pa_s if n.viscosity == "morris" else n.monaghan_alpha
+    out.append(f"pair_coeff 1 1 {styles[-3]} {fluid.rho0_kg_m3} {n.c0_m_s} {visc:.6e} {n.h_m:.6e}")
+    for t in (2, 3, 4):
+        if n.wall_potential == "soft":
+            out.append(f"pair_coeff 1 {t} soft {n.wall_soft_A_J:.6e} {rc:.6e}")
+        else:   # purely repulsive Lennard-Jones (WCA): cutoff at the minimum, 2^(1/6) sigma
+            out.append(f"pair_coeff 1 {t} lj/cut {n.wall_soft_A_J:.6e} {rc / 2 ** (1 / 6):.6e} {rc:.6e}")
+        g = n.wall_friction_gamma_kg_s
+        out.append(f"pair_coeff 1 {t} dpd/ext/tstat {g:.6e} {g:.6e} 1.0 1.0 {rc:.6e}")
+    out.append("pair_coeff 2*4 2*4 none")
+    if n.wall_potential == "wca":
+        out.append("pair_modify pair lj/cut shift yes")
+    return out
+
+
+def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedule,
+                 plan: Plan, start: str, first_chunk: int) -> str:
+    """The LAMMPS input: set-up from `start` (data or restart file), then chunks from
+    `first_chunk` on, each ending with a checkpoint."""
+    g, n, m = p.geometry, p.numerics, p.membrane
+    R, R_p, rc = g.lumen_radius_m, particles.membrane_radius_m, n.wall_cutoff_m
+    x_end = g.model_length_m
+    L = []
+    L += ["# generated by dcmdt: do not edit; regenerate from the config",
+          "units si", "dimension 3", "boundary f f f", "atom_style hybrid sph bond",
+          "atom_modify map array", "comm_modify vel yes"]
+    L.append(f"read_data {start}" if start.endswith(".data") else f"read_restart {start}")
+    # per-atom (inertial) masses; the per-type masses of the data file are SPH masses
+    fluid_mass = p.fluid.rho0_kg_m3 * particles.fluid_spacing_m ** 3
+    L += ["fix inertia all property/atom rmass ghost yes"]
+    if start.endswith(".data"):
+        L += [f"set type 1 mass {fluid_mass:.6e}",
+              f"set type 2*4 mass {m.particle_mass_kg:.6e}"]
+    L += [f"timestep {n.dt_s:.10g}",
+          "bond_style harmonic",
+          f"bond_coeff {geo.BOND_RING} {m.k_bond_n_m / 2:.6g} "
+          f"{particles.bond_length_m[geo.BOND_RING]:.7g}",
+          f"bond_coeff {geo.BOND_AXIAL} {m.k_bond_n_m / 2:.6g} "
+          f"{particles.bond_length_m[geo.BOND_AXIAL]:.7g}",
+          "special_bonds lj/coul 1.0 1.0 1.0"]
+    L += _pair_section(p)
+    L += [f"neighbor {0.25 * n.h_m:.6e} bin",
+          "neigh_modify every 1 delay 0 check yes exclude type 2 2 exclude type 2 3 "
+          "exclude type 2 4 exclude type 3 3 exclude type 3 4 exclude type 4 4",
+          "group fluid type 1", "group mobile type 2 3", "group passive type 3",
+          "group rigid type 4"]
+    L += [f"group seg{k} molecule {k}" for k in range(1, g.segments + 1)]
+    L += ["variable t equal step*dt",
+          "variable rad atom sqrt(y*y+z*z)+1.0e-12",
+          "variable vrad atom (y*vy+z*vz)/v_rad",
+          f"variable inward atom ({R_p:.7g}-v_rad)/{R:.7g}",
+          "variable speed atom sqrt(vx*vx+vy*vy+vz*vz)"]
+    occ_lines, occ_names = lammps_variables(schedule)
+    L += occ_lines
+    # Segment force controller (SPEC 1.3). Every membrane particle is tethered to its neutral
+    # position by a stiff 3D spring K (the paper's tether, stiffened so the lumen carries the
+    # fluid: SPEC 1.2). The segment's radial force -K occ(t) R r_hat moves the spring's
+    # equilibrium to the target radius; the tether is the controller's proportional feedback.
+    K, C = m.drive_stiffness_n_m, m.drive_damping_kg_s + m.damping_kg_s
+    # one per-atom variable for all segments (atom-style variables cost per atom, per term):
+    # the segment of a driven particle is its molecule ID
+    target = "+".join(f"(mol=={k})*v_{occ_names[k]}" for k in range(1, g.segments + 1))
+    L += [f"variable occ_atom atom {target}",
+          f"variable fdrive atom -{K * R:.6g}*v_occ_atom/v_rad",
+          "variable fy_drive atom v_fdrive*y", "variable fz_drive atom v_fdrive*z",
+          "group driven type 2",
+          "fix drive driven addforce 0.0 v_fy_drive v_fz_drive"]
+    L += [f"fix tether mobile spring/self {K:.6g}",
+          f"fix membrane_damping mobile viscous {C:.6g}",
+          "fix integrate_fluid fluid sph", "fix integrate_membrane mobile nve",
+          f"fix gravity fluid gravity {p.fluid.gravity_m_s2} vector 0 0 -1"]
+    # Health: density extremes, fastest particle, fluid outside lumen and tank, occlusions.
+    leak_r_compartment = R_p + abs(p.motility.relaxation_occlusion) * R + rc
+    L += ["compute rho fluid sph/rho/atom",
+          "compute rhomin fluid reduce min c_rho", "compute rhomax fluid reduce max c_rho",
+          "compute vmax fluid reduce max v_speed",
+          f"variable leaked atom (x<{g.weir_x_m:.6g})*(v_rad>{leak_r_compartment:.6g})"
+          f"+(x>={g.weir_x_m:.6g})*(v_rad>{R_p + rc:.6g})+(x<{-rc:.6g})+(x>{x_end + rc:.6g})",
+          "compute leak fluid reduce sum v_leaked"]
+    L += [f"compute occ{k} seg{k} reduce ave v_inward" for k in range(1, g.segments + 1)]
+    occ_cols = " ".join(f"c_occ{k}" for k in range(1, g.segments + 1))
+    L += [f"thermo_style custom step v_t atoms c_rhomin c_rhomax c_vmax c_leak {occ_cols} cpuremain",
+          "thermo_modify lost warn norm no flush yes", f"thermo {plan.thermo_every}"]
+    ends = plan.chunk_ends
+    prev = 0 if first_chunk == 0 else ends[first_chunk - 1]
+    if first_chunk == 0:
+        L.append("run 0 post no")     # set-up: neighbour lists, initial thermo line
+    for c in range(first_chunk, len(ends)):
+        end = ends[c]
+        settling = end <= plan.settle_steps
+        if settling:
+            stage = c  # settling chunks come first: damping 1, 0.1, 0.01 x settle_damping
+            gamma = (n.settle_damping_per_s * 10.0 ** (-stage) * p.fluid.rho0_kg_m3
+                     * particles.fluid_spacing_m ** 3)
+            L.append(f"fix settle fluid viscous {gamma:.6e}")
+        L += [f"dump fluid fluid custom/gz {plan.output_every} frames/fluid_c{c:04d}.lammpstrj.gz "
+              "id x y z vx vy vz c_rho",
+              f"dump_modify fluid delay {prev + 1} sort id",
+              f"dump ovito all custom/gz {plan.ovito_every} ovito/all_c{c:04d}.lammpstrj.gz "
+              "id type x y z vx vy vz c_rho",
+              f"dump_modify ovito delay {prev + 1} sort id",
+              f"run {end - prev} post no",
+              "undump fluid", "undump ovito"]
+        if settling:
+            L.append("unfix settle")
+        L += [f"write_restart checkpoints/ckpt_{end:09d}.restart",
+              f'print "DCMDT_CHECKPOINT {c} {end} checkpoints/ckpt_{end:09d}.restart"']
+        prev = end
+    L.append('print "DCMDT_DONE"')
+    return "\n".join(L) + "\n"

@@ -1,0 +1,347 @@
+"""Run a twin simulation in LAMMPS: prepare, launch over MPI, monitor, checkpoint, resume.
+
+A run directory holds
+  run.json               status and provenance; status is "complete" only after LAMMPS finished
+  config.json            the resolved parameters the run was made with
+  system.data, in.lmp    generated input (in.lmp is regenerated on resume)
+  thermo.csv             health and occlusion time series (one row per thermo step)
+  wall_displacement.csv  time_s, segment, occlusion (achieved; time since the wave started)
+  frames/                fluid state every output interval (gzipped LAMMPS dumps, one per chunk)
+  ovito/                 all particles every ovito interval (OVITO reads these)
+  checkpoints/           LAMMPS restart files, one per chunk; checkpoints.json lists them
+  simulate.log           progress and messages
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TextIO
+
+from . import __version__, geometry as geo, lammps_env, lammps_input, motility
+from .config import ConfigError, SimulationParams, config_hash
+
+THERMO_KEYS = ["step", "time_s", "atoms", "rho_min", "rho_max", "v_max", "leaked"]
+
+
+class SimulationUnstable(RuntimeError):
+    """Raised when the health monitor stops a run; the message names cause, step and remedy."""
+
+
+@dataclass
+class Health:
+    density_bound: float
+    rho0: float
+    atoms0: int
+    leak_tolerance: int
+    settle_steps: int
+    max_density_deviation: float = 0.0
+    max_density_deviation_settled: float = 0.0
+    leaked_max: int = 0
+    lost: int = 0
+
+    def check(self, row: dict) -> str | None:
+        values = [row[k] for k in ("rho_min", "rho_max", "v_max")]
+        if any(math.isnan(v) or math.isinf(v) for v in values) and row["atoms"] > 0:
+            return (f"NaN or infinite value in the fluid state at step {row['step']:.0f}; "
+                    "likely remedy: smaller time step (numerics.*.cfl) or stronger wall "
+                    "(numerics.wall.force_safety)")
+        self.lost = int(self.atoms0 - row["atoms"])
+        self.leaked_max = max(self.leaked_max, int(row["leaked"]))
+        dev = max(abs(row["rho_min"] / self.rho0 - 1), abs(row["rho_max"] / self.rho0 - 1))
+        self.max_density_deviation = max(self.max_density_deviation, dev)
+        if row["step"] > self.settle_steps:
+            self.max_density_deviation_settled = max(self.max_density_deviation_settled, dev)
+        if self.lost > 0:
+            return (f"{self.lost} particles lost (left the box) by step {row['step']:.0f}; "
+                    "likely remedy: smaller time step or a stiffer membrane "
+                    "(membrane.drive_stiffness_n_m)")
+        if row["leaked"] > self.leak_tolerance:
+            return (f"{row['leaked']:.0f} fluid particles leaked through the membrane by step "
+                    f"{row['step']:.0f}; likely remedy: a longer-ranged or stronger wall "
+                    "(numerics.wall.cutoff_over_ring_spacing, numerics.wall.force_safety)")
+        if row["step"] > self.settle_steps and dev > self.density_bound:
+            return (f"density deviation {dev:.3f} beyond its bound {self.density_bound} at step "
+                    f"{row['step']:.0f}; likely remedy: a higher speed of sound (c0_m_s) or a "
+                    "smaller time step")
+        return None
+
+
+def _git_commit() -> str:
+    root = Path(__file__).resolve().parent.parent
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
+                             text=True, timeout=10)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
+                               capture_output=True, text=True, timeout=10).stdout.strip()
+        return out.stdout.strip() + ("-dirty" if dirty else "") if out.returncode == 0 else "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def provenance(cfg: dict) -> dict:
+    return {"config_hash": config_hash(cfg), "dcmdt_version": __version__,
+            "code_version": _git_commit(), "lammps_version": lammps_env.lammps_version(),
+            "python": sys.version.split()[0]}
+
+
+def _write_json(path: Path, data: dict) -> None:
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(data, indent=2, default=str))
+    os.replace(tmp, path)
+
+
+@dataclass
+class RunDirectory:
+    path: Path
+
+    @property
+    def run_json(self) -> Path:
+        return self.path / "run.json"
+
+    def status(self) -> dict | None:
+        return json.loads(self.run_json.read_text()) if self.run_json.exists() else None
+
+    def checkpoints(self) -> list[dict]:
+        f = self.path / "checkpoints" / "checkpoints.json"
+        return json.loads(f.read_text()) if f.exists() else []
+
+    def add_checkpoint(self, chunk: int, step: int, file: str) -> None:
+        entries = [c for c in self.checkpoints() if c["chunk"] < chunk]
+        entries.append({"chunk": chunk, "step": step, "file": file})
+        _write_json(self.path / "checkpoints" / "checkpoints.json", entries)
+        # keep the two newest restart files
+        for old in entries[:-2]:
+            (self.path / old["file"]).unlink(missing_ok=True)
+
+
+def check_output_directory(out: Path, cfg: dict, resume: bool) -> dict | None:
+    """Refuse a directory holding another run; return the previous status when resuming."""
+    rd = RunDirectory(out)
+    prev = rd.status()
+    if prev is None:
+        if resume:
+            raise ConfigError(f"argument '--resume' given but '{out}' holds no run to resume; "
+                              "allowed: --resume only for a directory with an interrupted run")
+        if out.exists() and any(out.iterdir()):
+            raise ConfigError(f"argument '--out' has value '{out}', a non-empty directory that "
+                              "holds no dcmdt run; allowed: a new or empty directory")
+        return None
+    if prev.get("config_hash") != config_hash(cfg):
+        raise ConfigError(f"argument '--out' has value '{out}', which holds another run (config "
+                          f"hash {prev.get('config_hash')}, this one {config_hash(cfg)}); "
+                          "allowed: a new directory, or the same configuration with --resume")
+    if prev.get("status") == "complete":
+        raise ConfigError(f"argument '--out' has value '{out}', which holds a complete run of "
+                          "this configuration; allowed: a new directory")
+    if not resume:
+        raise ConfigError(f"argument '--out' has value '{out}', which holds an unfinished run "
+                          f"(status {prev.get('status')!r}); allowed: add --resume, or a new directory")
+    return prev
+
+
+class Progress:
+    """Progress lines with simulated time and ETA, to stderr and the run's log file."""
+
+    def __init__(self, log: TextIO, total_steps: int, dt: float, settle_steps: int,
+                 first_step: int, quiet: bool = False):
+        self.log, self.total, self.dt, self.settle = log, total_steps, dt, settle_steps
+        self.start_wall, self.first_step, self.quiet = time.time(), first_step, quiet
+        self.last_print = 0.0
+
+    def message(self, text: str) -> None:
+        line = f"[dcmdt {time.strftime('%H:%M:%S')}] {text}"
+        self.log.write(line + "\n")
+        self.log.flush()
+        if not self.quiet:
+            print(line, file=sys.stderr, flush=True)
+
+    def update(self, step: int) -> None:
+        now = time.time()
+        if now - self.last_print < 5.0 and step < self.total:
+            return
+        self.last_print = now
+        done = step - self.first_step
+        rate = done / max(now - self.start_wall, 1e-9)
+        eta = (self.total - step) / rate if rate > 0 else float("nan")
+        t_wave = (step - self.settle) * self.dt
+        self.message(f"step {step}/{self.total} ({100.0 * step / self.total:5.1f} %), "
+                     f"simulated {t_wave:+.2f} s after wave start, {rate:.0f} steps/s, "
+                     f"ETA {eta:.0f} s")
+
+
+def _parse_thermo(line: str, n_segments: int) -> dict | None:
+    parts = line.split()
+    if len(parts) != len(THERMO_KEYS) + n_segments + 1:
+        return None
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        return None
+    row = dict(zip(THERMO_KEYS, values[: len(THERMO_KEYS)]))
+    row["occlusion"] = values[len(THERMO_KEYS): len(THERMO_KEYS) + n_segments]
+    return row
+
+
+def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: bool = False,
+             quiet: bool = False) -> dict:
+    """Run (or resume) the simulation described by `p` into `out`; returns run.json."""
+    prev = check_output_directory(out, cfg, resume)
+    out.mkdir(parents=True, exist_ok=True)
+    for sub in ("frames", "ovito", "checkpoints"):
+        (out / sub).mkdir(exist_ok=True)
+    rd = RunDirectory(out)
+    particles = geo.build(p.geometry, p.numerics, p.fluid.volume_ml)
+    plan = lammps_input.make_plan(p)
+    schedule = motility.schedule_for(p.motility, p.geometry, t0=p.numerics.settle_s)
+    prov = provenance(cfg)
+    ckpts = rd.checkpoints() if prev else []
+    if ckpts:
+        last = ckpts[-1]
+        start, first_chunk, first_step = last["file"], last["chunk"] + 1, last["step"]
+    else:
+        lammps_input.write_data(out / "system.data", particles, p)
+        start, first_chunk, first_step = "system.data", 0, 0
+    # Drop what an interrupted chunk may have left: its frames and thermo rows are incomplete.
+    for sub, prefix in (("frames", "fluid_c"), ("ovito", "all_c")):
+        for f in (out / sub).glob(f"{prefix}*.lammpstrj.gz"):
+            if int(f.name[len(prefix):len(prefix) + 4]) >= first_chunk:
+                f.unlink()
+    thermo_rows = _read_thermo_csv(out / "thermo.csv", max_step=first_step)
+    _write_json(out / "config.json", {"config": cfg, "resolved": p.to_dict(),
+                                      "geometry": particles.summary(p.geometry)})
+    (out / "in.lmp").write_text(lammps_input.input_script(p, particles, schedule, plan, start,
+                                                          first_chunk))
+    status = {"status": "running", **prov, "ranks": ranks, "seed": p.run.seed,
+              "profile": p.run.profile, "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
+              "resumed_from_step": first_step if first_step else None,
+              "wall_seconds_previous": (prev or {}).get("wall_seconds", 0.0)}
+    _write_json(rd.run_json, status)
+
+    health = Health(p.numerics.density_bound, p.fluid.rho0_kg_m3, particles.position_m.shape[0],
+                    p.run.leak_tolerance_particles, plan.settle_steps)
+    for row in thermo_rows:
+        health.check(row)
+    log = open(out / "simulate.log", "a")
+    progress = Progress(log, plan.total_steps, plan.dt_s, plan.settle_steps, first_step, quiet)
+    progress.message(f"{'resuming at step ' + str(first_step) if first_step else 'starting'}: "
+                     f"{particles.fluid_particles} fluid + {particles.count(2, 3, 4)} wall particles, "
+                     f"dt {plan.dt_s:.3g} s, {plan.total_steps} steps, {ranks} MPI rank(s)")
+    cmd = lammps_env.command("in.lmp", "log.lammps" if not first_step else f"log.{first_step}.lammps",
+                             ranks)
+    t0 = time.time()
+    proc = subprocess.Popen(cmd, cwd=out, env=lammps_env.environment(), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, bufsize=1,
+                            start_new_session=True)
+    failure, done, last_step, tail = None, False, first_step, []
+    thermo_f = open(out / "thermo.csv", "w", newline="")
+    writer = csv.writer(thermo_f)
+    writer.writerow(THERMO_KEYS + [f"occlusion_{k}" for k in range(1, p.geometry.segments + 1)])
+    for row in thermo_rows:
+        writer.writerow([row[k] for k in THERMO_KEYS] + row["occlusion"])
+    seen_steps = {int(r["step"]) for r in thermo_rows}
+    try:
+        for line in proc.stdout:
+            tail = (tail + [line.rstrip()])[-30:]
+            if line.startswith("DCMDT_CHECKPOINT"):
+                _, chunk, step, file = line.split()
+                rd.add_checkpoint(int(chunk), int(step), file)
+                thermo_f.flush()
+                continue
+            if line.startswith("DCMDT_DONE"):
+                done = True
+                continue
+            if "ERROR" in line:
+                failure = f"LAMMPS stopped: {line.strip()}"
+                continue
+            row = _parse_thermo(line, p.geometry.segments)
+            if row is None:
+                continue
+            step = int(row["step"])
+            if step in seen_steps:
+                continue
+            seen_steps.add(step)
+            writer.writerow([row[k] for k in THERMO_KEYS] + row["occlusion"])
+            last_step = step
+            progress.update(step)
+            failure = health.check(row)
+            if failure:
+                os.killpg(proc.pid, signal.SIGTERM)
+                break
+        proc.wait()
+    except KeyboardInterrupt:
+        os.killpg(proc.pid, signal.SIGTERM)
+        proc.wait()
+        status.update(status="interrupted", last_step=last_step)
+        _write_json(rd.run_json, status)
+        progress.message(f"interrupted at step {last_step}; resume with --resume")
+        raise
+    finally:
+        thermo_f.close()
+    wall = time.time() - t0
+    if failure is None and (proc.returncode != 0 or not done):
+        failure = (f"LAMMPS exited with code {proc.returncode} before finishing; last output:\n"
+                   + "\n".join(tail[-10:]))
+    steps_run = last_step - first_step
+    status.update(
+        wall_seconds=round(wall + status["wall_seconds_previous"], 2),
+        last_step=last_step, total_steps=plan.total_steps,
+        max_density_deviation=round(health.max_density_deviation_settled, 5),
+        max_density_deviation_including_settling=round(health.max_density_deviation, 5),
+        leaked_particles=health.leaked_max, lost_particles=health.lost,
+        particle_steps_per_second=round(particles.position_m.shape[0] * steps_run / max(wall, 1e-9)),
+        fluid_particle_steps_per_second=round(particles.fluid_particles * steps_run / max(wall, 1e-9)),
+        wall_seconds_per_simulated_second=round(wall / max(steps_run * plan.dt_s, 1e-12), 2),
+        parameters=p.to_dict(), geometry=particles.summary(p.geometry),
+        finished=time.strftime("%Y-%m-%dT%H:%M:%S"))
+    if failure:
+        status.update(status="failed", failure=failure)
+        _write_json(rd.run_json, status)
+        progress.message(f"FAILED: {failure}")
+        raise SimulationUnstable(failure)
+    write_wall_displacement(out, p)
+    status["status"] = "complete"
+    _write_json(rd.run_json, status)
+    progress.message(f"complete: {plan.total_steps} steps in {wall:.1f} s wall; "
+                     f"max density deviation {health.max_density_deviation_settled:.4f}")
+    return status
+
+
+def _read_thermo_csv(path: Path, max_step: int) -> list[dict]:
+    if not path.exists() or max_step == 0:
+        return []
+    rows = []
+    with open(path, newline="") as fh:
+        for rec in csv.DictReader(fh):
+            if float(rec["step"]) > max_step:
+                break
+            row = {k: float(rec[k]) for k in THERMO_KEYS}
+            row["occlusion"] = [float(v) for k, v in rec.items() if k.startswith("occlusion_")]
+            rows.append(row)
+    return rows
+
+
+def write_wall_displacement(out: Path, p: SimulationParams) -> None:
+    """Achieved occlusion per segment vs time since the wave started (the DCM's wall curve)."""
+    with open(out / "thermo.csv", newline="") as fh, \
+            open(out / "wall_displacement.csv", "w", newline="") as oh:
+        w = csv.writer(oh)
+        w.writerow(["time_s", "segment", "occlusion"])
+        for rec in csv.DictReader(fh):
+            t = float(rec["time_s"]) - p.numerics.settle_s
+            if t < -1e-9:
+                continue
+            for k in range(1, p.geometry.segments + 1):
+                w.writerow([f"{t:.5f}", k, rec[f"occlusion_{k}"]])
+
+
+def clear(out: Path) -> None:
+    shutil.rmtree(out, ignore_errors=True)
