@@ -56,6 +56,10 @@ numerics:
     viscosity: morris                # physical (laminar) viscosity
     h_over_spacing: 2.4              # kernel support / fluid spacing
     cfl: 0.25                        # dt <= cfl * h / c0
+    # Morris coefficient per fluid, calibrated so the effective viscosity (steady Kolmogorov
+    # flow, dcmdt.verification) matches the fluid. Resolution-specific: set in the profiles;
+    # null here = calibrate automatically (cached) before the run.
+    morris_viscosity_pa_s: null
     hydrostatic_initial_density: false
     density_bound: 0.05              # health stop beyond this density deviation
   paper:

@@ -26,6 +26,10 @@ definitions:
       cfl: {type: number, exclusiveMinimum: 0, maximum: 0.5}
       dt_s: {type: number, exclusiveMinimum: 0, maximum: 0.01}
       hydrostatic_initial_density: {type: boolean}
+      morris_viscosity_pa_s:
+        oneOf:
+          - {type: "null"}
+          - {$ref: "#/definitions/per_fluid"}
       density_bound: {type: number, exclusiveMinimum: 0}
 properties:
   geometry:

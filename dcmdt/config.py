@@ -185,6 +185,9 @@ class NumericsParams:
     h_density_m: float          # kernel support of sph/rhosum (summation density only)
     dt_s: float
     monaghan_alpha: float       # used when viscosity == monaghan
+    morris_viscosity_pa_s: float  # Morris coefficient; calibrated so the *effective* viscosity
+                                  # matches the fluid's (dcmdt.calibration)
+    morris_from_config: bool      # coefficient taken from the config's calibrated table
     hydrostatic_initial_density: bool
     density_bound: float
     wall_potential: str         # soft: A[1 + cos(pi r / rc)];  wca: repulsive LJ, cutoff rc
@@ -291,6 +294,8 @@ def resolve(cfg: Mapping) -> SimulationParams:
         viscosity=nset["viscosity"], fluid_spacing_m=spacing, h_m=h,
         h_density_m=nset.get("h_density_over_spacing", nset["h_over_spacing"]) * spacing,
         dt_s=dt, monaghan_alpha=alpha,
+        morris_viscosity_pa_s=(nset.get("morris_viscosity_pa_s") or {}).get(fname, fluid.viscosity_pa_s),
+        morris_from_config=bool(nset.get("morris_viscosity_pa_s")),
         hydrostatic_initial_density=nset["hydrostatic_initial_density"],
         density_bound=nset["density_bound"], wall_potential=wall["potential"], wall_cutoff_m=rc, wall_soft_A_J=soft_A,
         wall_friction_gamma_kg_s=gamma, settle_s=cfg["numerics"]["settle_s"],

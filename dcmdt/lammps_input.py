@@ -112,7 +112,7 @@ def _pair_section(p: SimulationParams) -> list[str]:
         out.append(f"pair_coeff 1 1 sph/rhosum {n.h_density_m:.6e}")
         for t in (2, 3, 4):
             out.append(f"pair_coeff 1 {t} sph/rhosum {n.h_density_m:.6e}")
-    visc = fluid.viscosity_pa_s if n.viscosity == "morris" else n.monaghan_alpha
+    visc = n.morris_viscosity_pa_s if n.viscosity == "morris" else n.monaghan_alpha
     out.append(f"pair_coeff 1 1 {styles[-3]} {fluid.rho0_kg_m3} {n.c0_m_s} {visc:.6e} {n.h_m:.6e}")
     for t in (2, 3, 4):
         if n.wall_potential == "soft":

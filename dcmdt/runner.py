@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TextIO
 
-from . import __version__, geometry as geo, lammps_env, lammps_input, motility
+from . import __version__, calibration, geometry as geo, lammps_env, lammps_input, motility
 from .config import ConfigError, SimulationParams, config_hash
 
 THERMO_KEYS = ["step", "time_s", "atoms", "rho_min", "rho_max", "v_max", "leaked"]
@@ -199,6 +199,11 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
     for sub in ("frames", "ovito", "checkpoints"):
         (out / sub).mkdir(exist_ok=True)
     rd = RunDirectory(out)
+    if prev and prev.get("viscosity_calibration"):   # resume with the run's own coefficient
+        viscosity_record = prev["viscosity_calibration"]
+        p = calibration.with_model_viscosity(p, viscosity_record["eta_model_pa_s"])
+    else:
+        p, viscosity_record = calibration.calibrate(p)
     particles = geo.build(p.geometry, p.numerics, p.fluid.volume_ml)
     plan = lammps_input.make_plan(p)
     schedule = motility.schedule_for(p.motility, p.geometry, t0=p.numerics.settle_s)
@@ -223,6 +228,7 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
     status = {"status": "running", **prov, "ranks": ranks, "seed": p.run.seed,
               "profile": p.run.profile, "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
               "resumed_from_step": first_step if first_step else None,
+              "viscosity_calibration": viscosity_record,
               "wall_seconds_previous": (prev or {}).get("wall_seconds", 0.0)}
     _write_json(rd.run_json, status)
 

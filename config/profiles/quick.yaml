@@ -1,3 +1,9 @@
 # Default of `snakemake --cores 2`: coarse particles, consistent numerics.
 resolution:
   fluid_spacing_m: 4.0e-3
+numerics:
+  consistent:
+    # measured by `python benchmarks/calibrate_viscosity.py --profile quick` (4 mm spacing,
+    # c0 = 5 m/s): LOVIS 0.013 -> 29.4 mPa s (+13 %, the minimum reachable: below it particle
+    # noise dissipates more); HIVIS 0.0595 -> 89.3 mPa s (+5 %). See docs/engine.md.
+    morris_viscosity_pa_s: {LOVIS: 0.013, HIVIS: 0.0595}

@@ -1,0 +1,87 @@
+"""Calibrate the Morris viscosity coefficient so that the scheme's effective viscosity,
+measured in a decaying shear wave (dcmdt.verification), equals the fluid's viscosity.
+
+Why: with summation density the SPH fluid carries a numerical dissipation that grows with
+c0 and the kernel support (measured: LOVIS at c0 = 5 m/s, 4 mm spacing, Morris coefficient
+26 mPa s gives 46 mPa s effective). The paper calibrated Monaghan's alpha the same way
+(nu = alpha h c0 / 10). Results are cached per (numerics, fluid, resolution) in
+$XDG_CACHE_HOME/dcmdt (or ~/.cache/dcmdt) and recorded in each run's run.json.
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+from pathlib import Path
+
+from .config import SimulationParams
+from .verification import shear_wave_viscosity
+
+TOLERANCE = 0.05      # aim well inside the 10 % acceptance band
+CANDIDATE_FACTORS = (1.0, 0.7, 0.5, 0.35)
+
+
+def _cache_dir() -> Path:
+    root = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(root) / "dcmdt" / "viscosity"
+
+
+def _key(p: SimulationParams) -> str:
+    n = dataclasses.asdict(p.numerics)
+    n.pop("morris_viscosity_pa_s")
+    n.pop("morris_from_config")
+    blob = json.dumps({"flow": "kolmogorov-v2", "numerics": n, "rho0": p.fluid.rho0_kg_m3,
+                       "eta": p.fluid.viscosity_pa_s}, sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def with_model_viscosity(p: SimulationParams, eta_model: float) -> SimulationParams:
+    return dataclasses.replace(p, numerics=dataclasses.replace(p.numerics,
+                                                               morris_viscosity_pa_s=eta_model))
+
+
+def calibrate(p: SimulationParams, use_cache: bool = True) -> tuple[SimulationParams, dict]:
+    """Parameters with the calibrated Morris coefficient, and the calibration record."""
+    if p.numerics.viscosity != "morris":   # the paper's alpha is used as printed (eq. 11)
+        return p, {"method": "none: Monaghan alpha from the paper's eq. 11",
+                   "eta_model_pa_s": p.numerics.morris_viscosity_pa_s}
+    if p.numerics.morris_from_config:
+        return p, {"method": "calibrated table in the config (numerics.*.morris_viscosity_pa_s)",
+                   "eta_model_pa_s": p.numerics.morris_viscosity_pa_s,
+                   "target_pa_s": p.fluid.viscosity_pa_s}
+    cache = _cache_dir() / f"{_key(p)}.json"
+    if use_cache and cache.exists():
+        record = json.loads(cache.read_text())
+        return with_model_viscosity(p, record["eta_model_pa_s"]), record
+    target = p.fluid.viscosity_pa_s
+    history = []
+
+    def measure(eta: float) -> float:
+        m = shear_wave_viscosity(with_model_viscosity(p, eta))
+        history.append({"eta_model_pa_s": eta, "eta_effective_pa_s": m["viscosity_effective_pa_s"]})
+        return m["viscosity_effective_pa_s"]
+
+    # The effective viscosity is not monotonic in the coefficient: below some value the
+    # particle noise it no longer damps dissipates more than it removes. So walk down from
+    # the physical value until the target is bracketed, then interpolate once and verify.
+    prev_eta, prev_eff = target, measure(target)
+    for factor in CANDIDATE_FACTORS[1:]:
+        if abs(prev_eff / target - 1) <= TOLERANCE or prev_eff < target:
+            break
+        eta = factor * target
+        eff = measure(eta)
+        if eff <= target or eff > prev_eff:   # bracketed, or past the minimum
+            if eff <= target and eff != prev_eff:
+                guess = eta + (target - eff) * (prev_eta - eta) / (prev_eff - eff)
+                measure(guess)
+            break
+        prev_eta, prev_eff = eta, eff
+    best = min(history, key=lambda h: abs(h["eta_effective_pa_s"] / target - 1))
+    record = {"method": "bracketing on the steady Kolmogorov flow", "target_pa_s": target,
+              "eta_model_pa_s": best["eta_model_pa_s"],
+              "eta_effective_pa_s": best["eta_effective_pa_s"],
+              "relative_error": best["eta_effective_pa_s"] / target - 1, "history": history}
+    cache.parent.mkdir(parents=True, exist_ok=True)
+    cache.write_text(json.dumps(record, indent=2))
+    return with_model_viscosity(p, record["eta_model_pa_s"]), record

@@ -1,0 +1,77 @@
+"""Stream the fluid state of a run, frame by frame, without holding the trajectory in memory.
+
+Frames live in `frames/fluid_cNNNN.lammpstrj.gz` (one gzipped LAMMPS dump per chunk, columns
+id x y z vx vy vz c_rho). Frame times are seconds since the wave started (negative while
+settling), computed from the step and the run's time step.
+"""
+from __future__ import annotations
+
+import gzip
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterator
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Frame:
+    step: int
+    time_s: float                 # since the wave started
+    position_m: np.ndarray        # (N, 3), sorted by id
+    velocity_m_s: np.ndarray      # (N, 3)
+    density_kg_m3: np.ndarray     # (N,)
+
+
+def _read_dump(path: Path) -> Iterator[tuple[int, list[str], np.ndarray]]:
+    with gzip.open(path, "rt") as fh:
+        while True:
+            line = fh.readline()
+            if not line:
+                return
+            if not line.startswith("ITEM: TIMESTEP"):
+                continue
+            step = int(fh.readline())
+            fh.readline()
+            n = int(fh.readline())
+            for _ in range(4):
+                fh.readline()
+            cols = fh.readline().split()[2:]
+            data = np.loadtxt(fh, max_rows=n, ndmin=2) if n else np.zeros((0, len(cols)))
+            yield step, cols, data
+
+
+def frames(run_dir: str | Path, wave_only: bool = True) -> Iterator[Frame]:
+    run_dir = Path(run_dir)
+    meta = json.loads((run_dir / "run.json").read_text())
+    if meta.get("status") != "complete":
+        raise ValueError(f"run in {run_dir} is not complete (status {meta.get('status')!r}); "
+                         "its frames are partial")
+    dt = meta["parameters"]["numerics"]["dt_s"]
+    settle = meta["parameters"]["numerics"]["settle_s"]
+    seen = set()
+    for path in sorted((run_dir / "frames").glob("fluid_c*.lammpstrj.gz")):
+        for step, cols, data in _read_dump(path):
+            if step in seen:
+                continue
+            seen.add(step)
+            t = step * dt - settle
+            if wave_only and t < -1e-9:
+                continue
+            c = {k: i for i, k in enumerate(cols)}
+            order = np.argsort(data[:, c["id"]])
+            d = data[order]
+            yield Frame(step, t, d[:, [c["x"], c["y"], c["z"]]], d[:, [c["vx"], c["vy"], c["vz"]]],
+                        d[:, c["c_rho"]])
+
+
+def slice_mean_velocity(run_dir: str | Path, x_centre_m: float, thickness_m: float = 0.008
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """Mean streamwise velocity of the fluid in a slice perpendicular to x, vs time (SPEC 3)."""
+    times, means = [], []
+    for f in frames(run_dir):
+        inside = np.abs(f.position_m[:, 0] - x_centre_m) <= thickness_m / 2
+        times.append(f.time_s)
+        means.append(f.velocity_m_s[inside, 0].mean() if inside.any() else np.nan)
+    return np.asarray(times), np.asarray(means)
