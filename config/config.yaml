@@ -87,7 +87,7 @@ run:
   fluid: LOVIS
   fill: 0.6
   numerics: consistent
-  duration_s: 60.0
+  duration_s: auto                   # seconds after settling; auto = until the wave has passed
   output_interval_s: 0.25            # fluid state (paper: 0.25 s)
   ovito_interval_s: 1.0
   checkpoint_interval_s: 5.0

@@ -116,7 +116,10 @@ properties:
       fluid: {enum: [LOVIS, HIVIS]}
       fill: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
       numerics: {enum: [consistent, paper]}
-      duration_s: {type: number, exclusiveMinimum: 0}
+      duration_s:
+        oneOf:
+          - {type: number, exclusiveMinimum: 0}
+          - {const: auto}
       output_interval_s: {$ref: "#/definitions/positive"}
       ovito_interval_s: {$ref: "#/definitions/positive"}
       checkpoint_interval_s: {$ref: "#/definitions/positive"}

@@ -36,21 +36,24 @@ def _deep_merge(base: dict, override: Mapping) -> dict:
     return out
 
 
+def _allowed(err: jsonschema.ValidationError) -> str:
+    v = err.validator_value
+    text = {
+        "enum": lambda: f"one of {v}", "const": lambda: f"{v!r}",
+        "minimum": lambda: f">= {v}", "maximum": lambda: f"<= {v}",
+        "exclusiveMinimum": lambda: f"> {v}", "exclusiveMaximum": lambda: f"< {v}",
+        "type": lambda: f"of type {v}", "required": lambda: f"the keys {v}",
+        "additionalProperties": lambda: "only the keys listed in config/schema.yaml",
+        "oneOf": lambda: " or ".join(sorted({_allowed(sub) for sub in err.context})),
+    }.get(err.validator, lambda: f"{err.validator} {v}")
+    return text()
+
+
 def _format_schema_error(err: jsonschema.ValidationError) -> str:
     key = ".".join(str(p) for p in err.absolute_path) or "<root>"
-    allowed = {
-        "enum": lambda v: f"one of {v}",
-        "minimum": lambda v: f">= {v}",
-        "maximum": lambda v: f"<= {v}",
-        "exclusiveMinimum": lambda v: f"> {v}",
-        "exclusiveMaximum": lambda v: f"< {v}",
-        "type": lambda v: f"of type {v}",
-        "additionalProperties": lambda v: "only the keys listed in config/schema.yaml",
-        "required": lambda v: f"the keys {v}",
-    }.get(err.validator, lambda v: f"{err.validator} {v}")(err.validator_value)
     if err.validator == "additionalProperties":
-        return f"config: unknown key under '{key}': {err.message}; allowed: {allowed}"
-    return f"config key '{key}' has value {err.instance!r}; allowed: {allowed}"
+        return f"config: unknown key under '{key}': {err.message}; allowed: {_allowed(err)}"
+    return f"config key '{key}' has value {err.instance!r}; allowed: {_allowed(err)}"
 
 
 def load_config(profile: str = "quick", overrides: Mapping | None = None,
@@ -300,8 +303,13 @@ def resolve(cfg: Mapping) -> SimulationParams:
         density_bound=nset["density_bound"], wall_potential=wall["potential"], wall_cutoff_m=rc, wall_soft_A_J=soft_A,
         wall_friction_gamma_kg_s=gamma, settle_s=cfg["numerics"]["settle_s"],
         settle_damping_per_s=cfg["numerics"]["settle_damping_kg_s_per_kg"])
-    run = RunParams(profile=cfg.get("profile", "custom"),
-                    **{k: run_cfg[k] for k in ("duration_s", "output_interval_s", "ovito_interval_s",
+    duration = run_cfg["duration_s"]
+    if duration == "auto":
+        from .motility import schedule_for   # motility needs these dataclasses: import late
+        end = schedule_for(motility, geometry).end_s
+        duration = math.ceil(end / run_cfg["output_interval_s"]) * run_cfg["output_interval_s"]
+    run = RunParams(profile=cfg.get("profile", "custom"), duration_s=duration,
+                    **{k: run_cfg[k] for k in ("output_interval_s", "ovito_interval_s",
                                                "checkpoint_interval_s", "thermo_interval_s",
                                                "leak_tolerance_particles", "seed")})
     return SimulationParams(geometry, fluid, membrane, motility, numerics, run)

@@ -14,15 +14,15 @@ A run directory holds
 from __future__ import annotations
 
 import csv
+import numpy as np
 import json
 import math
 import os
-import shutil
 import signal
 import subprocess
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
@@ -314,6 +314,7 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
         progress.message(f"FAILED: {failure}")
         raise SimulationUnstable(failure)
     write_wall_displacement(out, p)
+    status.update(density_deviation_percentiles(out, p))
     status["status"] = "complete"
     _write_json(rd.run_json, status)
     progress.message(f"complete: {plan.total_steps} steps in {wall:.1f} s wall; "
@@ -349,5 +350,17 @@ def write_wall_displacement(out: Path, p: SimulationParams) -> None:
                 w.writerow([f"{t:.5f}", k, rec[f"occlusion_{k}"]])
 
 
-def clear(out: Path) -> None:
-    shutil.rmtree(out, ignore_errors=True)
+def density_deviation_percentiles(out: Path, p: SimulationParams) -> dict:
+    """|rho/rho0 - 1| over every fluid particle of every frame after settling: p99, p99.9."""
+    from .trajectory import _read_dump   # trajectory imports nothing from here; kept local
+    devs = []
+    settle_steps = int(round(p.numerics.settle_s / p.numerics.dt_s))
+    for path in sorted((out / "frames").glob("fluid_c*.lammpstrj.gz")):
+        for step, cols, data in _read_dump(path):
+            if step > settle_steps and data.size:
+                devs.append(abs(data[:, cols.index("c_rho")] / p.fluid.rho0_kg_m3 - 1.0))
+    if not devs:
+        return {}
+    allv = np.concatenate(devs)
+    return {"density_deviation_p99": round(float(np.percentile(allv, 99)), 5),
+            "density_deviation_p999": round(float(np.percentile(allv, 99.9)), 5)}

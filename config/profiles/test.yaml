@@ -1,8 +1,8 @@
 # Smallest run that exercises every code path (test suite).
 resolution:
-  fluid_spacing_m: 5.0e-3
+  fluid_spacing_m: 4.0e-3          # 5 mm is unstable (density drift > 5 %): 4 mm is the coarsest
 run:
-  duration_s: 2.0
+  duration_s: 4.0
   checkpoint_interval_s: 1.0
 numerics:
   consistent:

@@ -1,0 +1,83 @@
+"""Bad input stops before any simulation starts, naming the key or argument, value and allowed."""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from dcmdt.config import ConfigError, load_config, resolve
+
+from .conftest import run_cli
+
+
+@pytest.mark.parametrize("overrides, words", [
+    ({"run": {"fluid": "WATER"}}, ["run.fluid", "'WATER'", "LOVIS"]),
+    ({"run": {"fill": 1.5}}, ["run.fill", "1.5", "< 1"]),
+    ({"run": {"duration_s": -2}}, ["run.duration_s", "-2", "> 0"]),
+    ({"run": {"speed": "medium"}}, ["run.speed", "'medium'", "fast", "slow"]),
+    ({"membrane": {"drive_stiffnes_n_m": 3}}, ["membrane", "drive_stiffnes_n_m"]),
+    ({"numerics": {"consistent": {"density": "magic"}}}, ["numerics.consistent.density", "magic",
+                                                         "continuity", "summation"]),
+    ({"geometry": {"fixed_row_indices": [0, 30]}}, ["geometry.fixed_row_indices", "30", "< particles_per_ring"]),
+])
+def test_invalid_config_names_key_value_and_allowed(overrides, words):
+    with pytest.raises(ConfigError) as err:
+        load_config("test", overrides)
+    for w in words:
+        assert w in str(err.value), (w, str(err.value))
+
+
+def test_unknown_profile():
+    with pytest.raises(ConfigError, match="profile 'nope' does not exist.*test"):
+        load_config("nope")
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--fluid", "WATER"], ["--fluid", "WATER", "LOVIS"]),
+    (["--fill", "1.2"], ["--fill", "1.2", "(0, 1)"]),
+    (["--fill", "0"], ["--fill", "'0'"]),
+    (["--speed", "-0.4"], ["--speed", "-0.4", "slow, fast"]),
+    (["--speed", "medium"], ["run.speed", "medium", "fast"]),
+    (["--duration", "-5"], ["--duration", "-5", "> 0"]),
+    (["--profile", "huge"], ["--profile", "huge", "quick"]),
+    (["--ranks", "0"], ["--ranks", "'0'", ">= 1"]),
+])
+def test_invalid_cli_arguments_stop_before_lammps(tmp_path, args, words):
+    out = tmp_path / "run"
+    proc = run_cli("simulate", "--out", str(out), *args, check=False)
+    assert proc.returncode == 2
+    for w in words:
+        assert w in proc.stderr, (w, proc.stderr)
+    assert not out.exists(), "nothing may be written before the arguments are valid"
+
+
+def test_out_directory_holding_something_else(tmp_path):
+    (tmp_path / "notes.txt").write_text("mine")
+    proc = run_cli("simulate", "--profile", "test", "--out", str(tmp_path), check=False)
+    assert proc.returncode == 2
+    assert "--out" in proc.stderr and "non-empty" in proc.stderr
+    assert (tmp_path / "notes.txt").read_text() == "mine"
+
+
+def test_resume_without_a_run(tmp_path):
+    proc = run_cli("simulate", "--profile", "test", "--resume", "--out", str(tmp_path / "x"),
+                   check=False)
+    assert proc.returncode == 2 and "--resume" in proc.stderr
+
+
+def test_geometry_json():
+    proc = run_cli("geometry", "--profile", "quick", "--fill", "0.6", "--json")
+    data = json.loads(proc.stdout)
+    for key in ("membrane_particles", "fluid_particles", "fluid_volume_ml"):
+        assert key in data
+    # fluid volume = particles x spacing^3 (a conservation check of the report itself)
+    assert data["fluid_volume_ml"] == pytest.approx(
+        data["fluid_particles"] * data["fluid_spacing_m"] ** 3 * 1e6, rel=1e-3)
+
+
+def test_time_step_resolves_output_interval():
+    p = resolve(load_config("quick"))
+    n = p.run.output_interval_s / p.numerics.dt_s
+    assert abs(n - round(n)) < 1e-9
+    # acoustic CFL: dt <= cfl h / c0
+    assert p.numerics.dt_s <= 0.25 * p.numerics.h_m / p.numerics.c0_m_s * (1 + 1e-12)
