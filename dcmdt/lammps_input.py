@@ -143,10 +143,16 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
     # per-atom (inertial) masses; the per-type masses of the data file are SPH masses
     fluid_mass = p.fluid.rho0_kg_m3 * particles.fluid_spacing_m ** 3
     L += ["fix inertia all property/atom rmass ghost yes"]
+    # Fixes with per-atom restart data (the tether's neutral positions) are defined right
+    # after read_restart, before `balance` migrates atoms: defined later, with 2 ranks, the
+    # neutral positions were lost and reset to the deflected ones (measured: sag doubled).
+    L += ["group mobile type 2 3", f"fix tether mobile spring/self {m.drive_stiffness_n_m:.6g}"]
     if start.endswith(".data"):
         L += [f"set type 1 mass {fluid_mass:.6e}",
               f"set type 2*4 mass {m.particle_mass_kg:.6e}"]
-    L += ["comm_modify vel yes", f"timestep {n.dt_s:.10g}",
+    # the communication cutoff must cover the longest (stretched) bond: 2.5 ring spacings
+    comm_cut = max(1.25 * n.h_m, 2.5 * g.ring_spacing_m)
+    L += [f"comm_modify vel yes cutoff {comm_cut:.6e}", f"timestep {n.dt_s:.10g}",
           "bond_style harmonic",
           f"bond_coeff {geo.BOND_RING} {m.k_bond_n_m / 2:.6g} "
           f"{particles.bond_length_m[geo.BOND_RING]:.7g}",
@@ -157,7 +163,7 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
     L += [f"neighbor {0.25 * n.h_m:.6e} bin",
           "neigh_modify every 1 delay 0 check yes exclude type 2 2 exclude type 2 3 "
           "exclude type 2 4 exclude type 3 3 exclude type 3 4 exclude type 4 4",
-          "group fluid type 1", "group mobile type 2 3", "group passive type 3",
+          "group fluid type 1", "group passive type 3",
           "group rigid type 4"]
     L += [f"group seg{k} molecule {k}" for k in range(1, g.segments + 1)]
     # MPI: split along the axis; the fluid fills only the compartment, so balance by cost
@@ -188,8 +194,7 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
           f"fix drive_state driven store/state {plan.drive_every} v_fy_drive v_fz_drive",
           "variable fy_now atom f_drive_state[1]", "variable fz_now atom f_drive_state[2]",
           "fix drive driven addforce 0.0 v_fy_now v_fz_now"]
-    L += [f"fix tether mobile spring/self {K:.6g}",
-          f"fix membrane_damping mobile viscous {C:.6g}",
+    L += [f"fix membrane_damping mobile viscous {C:.6g}",
           "fix integrate_fluid fluid sph", "fix integrate_membrane mobile nve",
           f"fix gravity fluid gravity {p.fluid.gravity_m_s2} vector 0 0 -1"]
     # Health: density extremes, fastest particle, fluid outside lumen and tank, occlusions.

@@ -1,0 +1,157 @@
+"""Real LAMMPS runs on the `test` profile: health, wall support, occlusion tracking, resume.
+
+The `test` profile has the quick profile's resolution (4 mm is the coarsest stable spacing;
+5 mm drifts beyond 5 % in density) and runs 4-5 s of wave after 1.5 s of settling.
+"""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from dcmdt import trajectory
+from dcmdt.config import load_config, resolve
+from dcmdt.motility import schedule_for
+from dcmdt.trajectory import _read_dump
+
+from .conftest import ROOT, simulate
+
+pytestmark = pytest.mark.lammps
+
+
+@pytest.fixture(scope="session")
+def slow_run(runs_dir):
+    out = runs_dir / "test_slow"
+    return out, simulate(out, "--profile", "test", "--speed", "slow", "--ranks", "2")
+
+
+@pytest.fixture(scope="session")
+def fast_run(runs_dir):
+    out = runs_dir / "test_fast"
+    return out, simulate(out, "--profile", "test", "--speed", "fast", "--duration", "5",
+                         "--ranks", "2")
+
+
+def test_health_and_provenance(slow_run):
+    out, meta = slow_run
+    assert meta["status"] == "complete"
+    assert meta["lost_particles"] == 0
+    assert meta["leaked_particles"] == 0
+    # density: 99.9 % of particle-frames within 2 %; the single-particle extreme within the
+    # health bound (5 %) and reported, not hidden
+    assert meta["density_deviation_p999"] <= 0.02
+    assert meta["max_density_deviation"] <= 0.05
+    for key in ("config_hash", "code_version", "lammps_version", "seed", "parameters",
+                "particle_steps_per_second", "wall_seconds", "viscosity_calibration"):
+        assert key in meta
+    assert "22 Jul 2025" in meta["lammps_version"]
+
+
+def test_fluid_never_outside_lumen_and_tank(slow_run):
+    out, meta = slow_run
+    p = resolve(load_config("test"))
+    R_p = meta["geometry"]["membrane_radius_m"]
+    for f in trajectory.frames(out, wave_only=False):
+        r = np.hypot(f.position_m[:, 1], f.position_m[:, 2])
+        in_compartment = f.position_m[:, 0] < p.geometry.weir_x_m
+        # inside the relaxed membrane (R_p + 0.2 R) in the compartment, the tank elsewhere
+        assert (r[in_compartment] <= R_p + 0.2 * p.geometry.lumen_radius_m).all()
+        assert (r[~in_compartment] <= R_p).all()
+        assert f.position_m[:, 0].min() > -p.numerics.wall_cutoff_m
+
+
+def test_neutral_wall_sag_below_5_percent(slow_run):
+    """Membrane under the fluid's weight, before the wave: outward sag <= 5 % of R."""
+    out, meta = slow_run
+    p = resolve(load_config("test"))
+    dt = meta["parameters"]["numerics"]["dt_s"]
+    R, R_p = p.geometry.lumen_radius_m, meta["geometry"]["membrane_radius_m"]
+    checked = 0
+    for path in sorted((out / "ovito").glob("*.gz")):
+        for step, cols, d in _read_dump(path):
+            t_wave = step * dt - p.numerics.settle_s
+            if not (-1.0 < t_wave < -0.01):      # settled, wave not started
+                continue
+            c = {k: i for i, k in enumerate(cols)}
+            mobile = np.isin(d[:, c["type"]], (2, 3))
+            r = np.hypot(d[mobile, c["y"]], d[mobile, c["z"]])
+            assert (r - R_p).max() <= 0.05 * R
+            checked += 1
+    assert checked >= 1
+
+
+def _achieved(out, segment):
+    wd = pd.read_csv(out / "wall_displacement.csv")
+    d = wd[wd.segment == segment]
+    return d.time_s.to_numpy(), d.occlusion.to_numpy()
+
+
+@pytest.mark.parametrize("segment", [1, 2])
+def test_relaxation_tracks_schedule_slow(slow_run, segment):
+    out, _ = slow_run
+    p = resolve(load_config("test", {"run": {"speed": "slow"}}))
+    ev = schedule_for(p.motility, p.geometry).events(segment)
+    t, occ = _achieved(out, segment)
+    if ev["relaxed_s"] > t[-1]:
+        pytest.skip("relaxation after the end of the test run")
+    at = np.argmin(abs(t - ev["relaxed_s"]))
+    assert occ[at] == pytest.approx(-0.20, abs=0.05)
+
+
+def test_contraction_tracks_schedule_fast(fast_run):
+    out, _ = fast_run
+    p = resolve(load_config("test", {"run": {"speed": "fast"}}))
+    sch = schedule_for(p.motility, p.geometry)
+    t, occ = _achieved(out, 1)
+    ev = sch.events(1)
+    assert occ[np.argmin(abs(t - ev["contracted_s"]))] == pytest.approx(0.60, abs=0.05)
+    assert occ[np.argmin(abs(t - ev["relaxed_s"]))] == pytest.approx(-0.20, abs=0.05)
+    # the whole achieved curve follows the target
+    assert np.abs(occ - sch.target(t, 1)).max() < 0.05
+
+
+def test_interrupted_run_resumes_to_the_same_result(slow_run, runs_dir):
+    """Kill a run after its first post-settling checkpoint, resume it, compare."""
+    ref_out, ref = slow_run
+    out = runs_dir / "test_resume"
+    cmd = [sys.executable, "-m", "dcmdt.cli", "simulate", "--quiet", "--profile", "test",
+           "--speed", "slow", "--ranks", "2", "--out", str(out)]
+    proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True)
+    settle_steps = round(ref["parameters"]["numerics"]["settle_s"]
+                         / ref["parameters"]["numerics"]["dt_s"])
+    deadline = time.time() + 900
+    ckpt = out / "checkpoints" / "checkpoints.json"
+    while time.time() < deadline:
+        if ckpt.exists() and any(c["step"] > settle_steps + 10 for c in json.loads(ckpt.read_text())):
+            break
+        time.sleep(0.5)
+    os.killpg(proc.pid, signal.SIGKILL)          # as hard as a power cut
+    proc.wait()
+    status = json.loads((out / "run.json").read_text())
+    assert status["status"] != "complete"
+    with pytest.raises(ValueError, match="not complete"):
+        next(trajectory.frames(out))
+    resumed = simulate(out, "--profile", "test", "--speed", "slow", "--ranks", "2", "--resume")
+    assert resumed["status"] == "complete" and resumed["resumed_from_step"] > settle_steps
+    a = pd.read_csv(ref_out / "wall_displacement.csv")
+    b = pd.read_csv(out / "wall_displacement.csv")
+    assert len(a) == len(b)
+    assert np.abs(a.occlusion.to_numpy() - b.occlusion.to_numpy()).max() < 0.01
+    p = resolve(load_config("test"))
+    for seg in (1, 2):
+        x = p.geometry.segment_centre_x_m(seg)
+        ta, va = trajectory.slice_mean_velocity(ref_out, x)
+        tb, vb = trajectory.slice_mean_velocity(out, x)
+        assert np.allclose(ta, tb)
+        # The runs diverge slowly after the restart's neighbour rebuild (particle noise is
+        # chaotic): frame by frame the slice means agree within 5 mm/s (their noise level is
+        # ~2 mm/s; the flow signals ~1 cm/s), their time averages within 1 mm/s.
+        assert np.abs(va - vb).max() < 0.005
+        assert abs(va.mean() - vb.mean()) < 0.001
