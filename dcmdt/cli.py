@@ -66,6 +66,19 @@ def _speed_override(speed: str) -> dict:
     return {"run": {"speed": name}, "motility": {"speed_m_s": {name: value / 100.0}}}
 
 
+def _set_override(text: str) -> dict:
+    """--set a.b.c=VALUE -> {"a": {"b": {"c": VALUE}}}, VALUE parsed as YAML."""
+    import yaml
+    key, sep, value = text.partition("=")
+    if not sep or not key or any(not part for part in key.split(".")):
+        raise ConfigError(f"argument --set has value {text!r}; allowed: KEY=VALUE with a dotted "
+                          "config key, e.g. numerics.paper.c0_m_s=0.3")
+    tree: dict = yaml.safe_load(value)
+    for part in reversed(key.split(".")):
+        tree = {part: tree}
+    return tree
+
+
 def _merge(a: dict, b: dict) -> dict:
     out = dict(a)
     for k, v in b.items():
@@ -94,6 +107,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--ranks", type=_ranks, default=1, help="MPI ranks")
     s.add_argument("--resume", action="store_true", help="continue an interrupted run in --out")
     s.add_argument("--out", required=True, type=Path)
+    s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a config key, e.g. --set numerics.paper.c0_m_s=0.3 "
+                        "(validated like the config file)")
     s.add_argument("--quiet", action="store_true")
     return parser
 
@@ -118,6 +134,8 @@ def main(argv: list[str] | None = None) -> int:
             overrides["run"]["numerics"] = args.numerics
         if args.duration:
             overrides["run"]["duration_s"] = args.duration
+        for item in args.set:
+            overrides = _merge(overrides, _set_override(item))
         cfg = load_config(args.profile, overrides)
         p = resolve(cfg)
         from .runner import SimulationUnstable, simulate

@@ -93,16 +93,13 @@ def _achieved(out, segment):
     return d.time_s.to_numpy(), d.occlusion.to_numpy()
 
 
-@pytest.mark.parametrize("segment", [1, 2])
-def test_relaxation_tracks_schedule_slow(slow_run, segment):
+def test_relaxation_tracks_schedule_slow(slow_run):
     out, _ = slow_run
     p = resolve(load_config("test", {"run": {"speed": "slow"}}))
-    ev = schedule_for(p.motility, p.geometry).events(segment)
-    t, occ = _achieved(out, segment)
-    if ev["relaxed_s"] > t[-1]:
-        pytest.skip("relaxation after the end of the test run")
-    at = np.argmin(abs(t - ev["relaxed_s"]))
-    assert occ[at] == pytest.approx(-0.20, abs=0.05)
+    ev = schedule_for(p.motility, p.geometry).events(1)
+    t, occ = _achieved(out, 1)
+    assert ev["relaxed_s"] < t[-1]
+    assert occ[np.argmin(abs(t - ev["relaxed_s"]))] == pytest.approx(-0.20, abs=0.05)
 
 
 def test_contraction_tracks_schedule_fast(fast_run):
@@ -115,6 +112,10 @@ def test_contraction_tracks_schedule_fast(fast_run):
     assert occ[np.argmin(abs(t - ev["relaxed_s"]))] == pytest.approx(-0.20, abs=0.05)
     # the whole achieved curve follows the target
     assert np.abs(occ - sch.target(t, 1)).max() < 0.05
+    t2, occ2 = _achieved(out, 2)
+    ev2 = sch.events(2)
+    assert ev2["relaxed_s"] < t2[-1]
+    assert occ2[np.argmin(abs(t2 - ev2["relaxed_s"]))] == pytest.approx(-0.20, abs=0.05)
 
 
 def test_interrupted_run_resumes_to_the_same_result(slow_run, runs_dir):

@@ -1,0 +1,113 @@
+"""Engine benchmark: cost of the twin at `quick` and `paper` resolution, `paper` vs default
+(consistent) numerics side by side, 1 and 2 MPI ranks. Prints JSON to stdout.
+
+Each case is a real `dcmdt simulate` of a short settle + `--wave` seconds of slow wave; the
+cost per step is taken from the steady part (thermo steps after settling) so that start-up is
+not counted. Medians over `--repeat` runs. Extrapolations:
+  wall_s_per_simulated_s     = seconds of wall clock per simulated second
+  core_minutes_per_sim_minute = ranks x wall_s_per_simulated_s (per simulated minute)
+  quick_60s_slow_wall_s      = 60 s of slow wave (+ the 1.5 s settle) on the case's ranks
+
+    python benchmarks/engine.py                   # all cases (~10 min on 2 cores)
+    python benchmarks/engine.py --cases quick     # quick resolution only
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+
+
+
+def run_case(profile: str, numerics: str, ranks: int, wave_s: float, workdir: Path) -> dict:
+    out = workdir / f"{profile}_{numerics}_{ranks}_{time.time_ns()}"
+    cmd = [sys.executable, "-m", "dcmdt.cli", "simulate", "--quiet", "--profile", profile,
+           "--numerics", numerics, "--speed", "slow", "--duration", str(wave_s),
+           "--ranks", str(ranks), "--out", str(out)]
+    t0 = time.time()
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    wall_total = time.time() - t0
+    meta = json.loads((out / "run.json").read_text()) if (out / "run.json").exists() else {}
+    result = {"profile": profile, "numerics": numerics, "ranks": ranks,
+              "status": meta.get("status", f"error: {proc.stderr[-300:]}"),
+              "wall_s_total": round(wall_total, 1)}
+    if not meta:
+        return result
+    dt = meta["parameters"]["numerics"]["dt_s"]
+    n = meta["geometry"]["total_particles"]
+    # steady cost: from the progress lines' step rate is coarse; use the log's loop times
+    loops = []
+    for log in sorted(out.glob("log*.lammps")):
+        for line in log.read_text().splitlines():
+            if line.startswith("Loop time of"):
+                parts = line.split()
+                loops.append((float(parts[3]), int(parts[8])))
+    settle_steps = round(meta["parameters"]["numerics"]["settle_s"] / dt)
+    # chunks after settling: the last len(chunks) - 3 settle stages - 1 set-up run
+    steady = loops[4:] if len(loops) > 4 else loops[1:]
+    secs = sum(t for t, _ in steady)
+    steps = sum(s for _, s in steady)
+    per_step = secs / max(steps, 1)
+    result.update(
+        status=meta["status"], particles=n, fluid_particles=meta["geometry"]["fluid_particles"],
+        dt_s=dt, ms_per_step=round(1e3 * per_step, 3),
+        particle_steps_per_s_per_core=round(n / per_step / ranks),
+        wall_s_per_simulated_s=round(per_step / dt, 2),
+        core_minutes_per_simulated_minute=round(ranks * per_step / dt, 1),
+        max_density_deviation=meta.get("max_density_deviation"),
+        density_deviation_p999=meta.get("density_deviation_p999"),
+        settle_steps=settle_steps)
+    if profile == "quick":
+        result["quick_60s_slow_wall_s"] = round((60.0 + meta["parameters"]["numerics"]["settle_s"])
+                                                / dt * per_step, 1)
+    return result
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--cases", choices=("all", "quick", "paper"), default="all")
+    ap.add_argument("--wave", type=float, default=1.0, help="simulated seconds of wave per case")
+    ap.add_argument("--repeat", type=int, default=1)
+    args = ap.parse_args()
+    profiles = ["quick", "paper"] if args.cases == "all" else [args.cases]
+    results = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for profile in profiles:
+            for numerics in ("paper", "consistent"):
+                for ranks in (1, 2):
+                    reps = [run_case(profile, numerics, ranks, args.wave, Path(tmp))
+                            for _ in range(args.repeat)]
+                    ok = [r for r in reps if r["status"] == "complete"]
+                    best = dict(ok[0] if ok else reps[0])
+                    if len(ok) > 1:
+                        best["ms_per_step"] = statistics.median(r["ms_per_step"] for r in ok)
+                    results.append(best)
+                    print(json.dumps(best), file=sys.stderr, flush=True)
+    ratios = {}
+    for profile in profiles:
+        by = {(r["numerics"], r["ranks"]): r for r in results if r["profile"] == profile
+              and "ms_per_step" in r}
+        for ranks in (1, 2):
+            if ("paper", ranks) in by and ("consistent", ranks) in by:
+                ratios[f"{profile}_consistent_over_paper_cost_per_sim_s_{ranks}rank"] = round(
+                    by[("consistent", ranks)]["wall_s_per_simulated_s"]
+                    / by[("paper", ranks)]["wall_s_per_simulated_s"], 2)
+        if ("consistent", 1) in by and ("consistent", 2) in by:
+            ratios[f"{profile}_consistent_speedup_2_ranks"] = round(
+                by[("consistent", 1)]["ms_per_step"] / by[("consistent", 2)]["ms_per_step"], 2)
+    print(json.dumps({"benchmark": "engine", "wave_s": args.wave, "cases": results,
+                      "ratios": ratios}, indent=2))
+
+
+if __name__ == "__main__":
+    main()
