@@ -33,7 +33,9 @@ def run_case(profile: str, numerics: str, ranks: int, wave_s: float, workdir: Pa
     out = workdir / f"{profile}_{numerics}_{ranks}_{time.time_ns()}"
     cmd = [sys.executable, "-m", "dcmdt.cli", "simulate", "--quiet", "--profile", profile,
            "--numerics", numerics, "--speed", "slow", "--duration", str(wave_s),
-           "--ranks", str(ranks), "--out", str(out)]
+           "--ranks", str(ranks), "--out", str(out),
+           # a short settle: only the steady cost after it is measured
+           "--set", "numerics.settle_s=0.3"]
     t0 = time.time()
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     wall_total = time.time() - t0

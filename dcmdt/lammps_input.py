@@ -1,11 +1,12 @@
 """LAMMPS input generation from typed parameters (no physics decided here that config.py did not).
 
 Model in LAMMPS terms:
-- fluid (type 1): SPH, `fix sph`, gravity; Tait EOS; Morris (physical) or Monaghan viscosity;
-  continuity density (consistent numerics) or `sph/rhosum` (paper numerics).
-- membrane (types 2 driven, 3 passive): harmonic bonds (K = k/2), tether `spring/self` (K = k),
-  damping `fix viscous`, and per segment a radial PD force towards the target radius
-  R_p - occlusion(t) R: the segment's force controller (SPEC 1.3).
+- fluid (type 1): SPH, `fix sph`, gravity; Tait EOS; Morris (physical, calibrated) or Monaghan
+  viscosity; summation density (`sph/rhosum` every step) in both numerics sets.
+- membrane (types 2 driven, 3 passive): harmonic bonds (K = k/2), a stiff 3D tether
+  `spring/self` (K = k) to the neutral position, damping `fix viscous`, and on driven particles
+  the radial force -K occ(t) R r_hat that moves the tether's equilibrium to R_p - occ(t) R:
+  the segment's force controller (SPEC 1.3).
 - rigid wall (type 4): fixed rows, caps, weir, drain tank; never integrated.
 - wall-fluid: `soft` repulsion (SPEC 1.5) plus `dpd/ext/tstat` at T = 0, a pairwise drag on the
   relative velocity along and across the pair axis (no random force): the no-slip coupling.
@@ -60,7 +61,6 @@ def write_data(path: Path, particles: geo.Particles, p: SimulationParams) -> Non
     """LAMMPS data file, atom_style hybrid sph bond: id type x y z rho esph cv molecule."""
     pos = particles.position_m
     n = pos.shape[0]
-    R_p = particles.membrane_radius_m
     lo = pos.min(axis=0) - 0.03
     hi = pos.max(axis=0) + 0.03
     rho = np.full(n, p.fluid.rho0_kg_m3)
@@ -85,7 +85,6 @@ def write_data(path: Path, particles: geo.Particles, p: SimulationParams) -> Non
     lines += ["", "Bonds", ""]
     lines += [f"{k + 1} {bt} {i + 1} {j + 1}" for k, (bt, i, j) in enumerate(particles.bonds)]
     path.write_text("\n".join(lines) + "\n")
-    del R_p
 
 
 def wall_sph_mass(particles: geo.Particles, p: SimulationParams) -> float:
@@ -97,7 +96,8 @@ def wall_sph_mass(particles: geo.Particles, p: SimulationParams) -> float:
     return p.fluid.rho0_kg_m3 * area * p.numerics.wall_cutoff_m
 
 
-def _pair_section(p: SimulationParams) -> list[str]:
+def pair_section(p: SimulationParams) -> list[str]:
+    """pair_style and pair_coeff lines of the fluid model (shared with dcmdt.verification)."""
     n = p.numerics
     fluid = p.fluid
     rc = n.wall_cutoff_m
@@ -159,7 +159,7 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
           f"bond_coeff {geo.BOND_AXIAL} {m.k_bond_n_m / 2:.6g} "
           f"{particles.bond_length_m[geo.BOND_AXIAL]:.7g}",
           "special_bonds lj/coul 1.0 1.0 1.0"]
-    L += _pair_section(p)
+    L += pair_section(p)
     L += [f"neighbor {0.25 * n.h_m:.6e} bin",
           "neigh_modify every 1 delay 0 check yes exclude type 2 2 exclude type 2 3 "
           "exclude type 2 4 exclude type 3 3 exclude type 3 4 exclude type 4 4",

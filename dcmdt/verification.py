@@ -42,7 +42,7 @@ def shear_wave_viscosity(p: SimulationParams, cells: int = 12, amplitude_m_s: fl
              f"region box block 0 {cells} 0 {cells} 0 {cells}", "create_box 4 box",
              "create_atoms 1 box", f"mass * {mass:.8g}",
              f"set group all sph/rho {p.fluid.rho0_kg_m3}", "comm_modify vel yes"]
-    lines += lammps_input._pair_section(p)
+    lines += lammps_input.pair_section(p)
     lines += [f"neighbor {0.25 * p.numerics.h_m:.6e} bin",
               f"variable k equal {k:.10g}",
               f"variable fx atom mass*{force:.10g}*sin(v_k*z)",

@@ -156,3 +156,33 @@ def test_interrupted_run_resumes_to_the_same_result(slow_run, runs_dir):
         # ~2 mm/s; the flow signals ~1 cm/s), their time averages within 1 mm/s.
         assert np.abs(va - vb).max() < 0.005
         assert abs(va.mean() - vb.mean()) < 0.001
+
+
+def test_unstable_run_stops_with_cause_step_and_remedy(runs_dir):
+    """A wall far too weak for the fluid's weight: the monitor must stop the run, say why,
+    when, and what to change, and leave it marked failed (never complete)."""
+    from .conftest import run_cli
+    out = runs_dir / "test_weak_wall"
+    proc = run_cli("simulate", "--quiet", "--profile", "test", "--ranks", "2", "--out", str(out),
+                   "--set", "numerics.wall.force_safety=0.02",
+                   "--set", "numerics.wall.cutoff_over_ring_spacing=0.5", check=False)
+    assert proc.returncode == 3
+    assert "leaked through the membrane by step" in proc.stderr or "lost" in proc.stderr
+    assert "likely remedy" in proc.stderr
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["status"] == "failed" and "step" in meta["failure"]
+
+
+def test_out_directory_holding_another_run(slow_run):
+    """Same directory, other configuration (HIVIS): refused before LAMMPS, run untouched."""
+    from .conftest import run_cli
+    out, meta = slow_run
+    before = (out / "run.json").read_text()
+    proc = run_cli("simulate", "--profile", "test", "--fluid", "HIVIS", "--out", str(out),
+                   check=False)
+    assert proc.returncode == 2
+    assert "holds another run" in proc.stderr and "--out" in proc.stderr
+    proc = run_cli("simulate", "--profile", "test", "--speed", "slow", "--out", str(out),
+                   check=False)
+    assert proc.returncode == 2 and "complete run" in proc.stderr
+    assert (out / "run.json").read_text() == before

@@ -1,0 +1,40 @@
+"""The health monitor's decisions on thermo rows (pure Python; no simulator needed, so none is
+mocked: these rows are what LAMMPS prints, the monitor is what decides)."""
+from __future__ import annotations
+
+import math
+
+from dcmdt.runner import Health, _parse_thermo
+
+
+def row(step, atoms=1000, rho_min=1010.0, rho_max=1030.0, v_max=0.01, leaked=0):
+    return {"step": step, "time_s": step * 1e-3, "atoms": atoms, "rho_min": rho_min,
+            "rho_max": rho_max, "v_max": v_max, "leaked": leaked, "occlusion": [0.0] * 10}
+
+
+def health():
+    return Health(density_bound=0.05, rho0=1017.0, atoms0=1000, leak_tolerance=0, settle_steps=100)
+
+
+def test_quiet_run_passes_and_tracks_deviation():
+    h = health()
+    assert h.check(row(50, rho_min=700.0)) is None        # settling: not judged, recorded
+    assert h.check(row(200)) is None
+    assert math.isclose(h.max_density_deviation_settled, 13.0 / 1017.0)
+    assert h.max_density_deviation > 0.3
+
+
+def test_each_cause_is_named_with_step_and_remedy():
+    cases = [(row(300, atoms=998), "lost"), (row(300, leaked=3), "leaked"),
+             (row(300, rho_max=1100.0), "density deviation"),
+             (row(300, v_max=float("nan")), "NaN")]
+    for r, word in cases:
+        msg = health().check(r)
+        assert word in msg and "300" in msg and "remedy" in msg, msg
+
+
+def test_thermo_parsing():
+    line = "  1200 0.5 5043 1010.2 1030.1 0.02 0 " + " ".join(["-0.002"] * 10) + " 12.5"
+    r = _parse_thermo(line, 10)
+    assert r["step"] == 1200 and r["atoms"] == 5043 and len(r["occlusion"]) == 10
+    assert _parse_thermo("Loop time of 4.8 on 1 procs", 10) is None
