@@ -27,11 +27,10 @@ fluid:
 membrane:
   particle_mass_kg: 3.89e-4          # paper
   k_bond_n_m: 0.1                    # paper; LAMMPS bond harmonic K = k/2
-  k_tether_n_m: 0.012                # paper; replaced by drive_stiffness_n_m (see below)
   damping_kg_s: 0.01                 # paper
-  # Radial support/drive spring (ours): each membrane particle is pulled radially towards its
-  # target radius R(1 - occlusion_target). Needed because the paper's tethers cannot carry the
-  # fluid's weight (SPEC 1.2); it is the proportional part of the segment's force controller.
+  # Tether (ours, replaces the paper's 0.012 N/m, which cannot carry the fluid: SPEC 1.2): a 3D
+  # spring to the neutral position; the segment drive moves its equilibrium radially to
+  # R(1 - occlusion target), so it is also the proportional part of the force controller.
   drive_stiffness_n_m: 40.0
   drive_damping_kg_s: 0.15
 
@@ -72,7 +71,6 @@ numerics:
     hydrostatic_initial_density: false
     density_bound: 3.0               # c0 = 0.1 m/s compresses the fluid ~2x: reported, not hidden
   wall:
-    potential: soft                  # soft (paper) | wca (repulsive Lennard-Jones)
     cutoff_over_ring_spacing: 1.5    # soft repulsion range; blocks the 5 x 6.3 mm membrane gaps
     force_safety: 4.0                # peak wall force / (rho g 2R spacing^2)
     friction_over_viscosity: 1.0     # no-slip drag gamma, in units of the fluid's SPH viscous coupling

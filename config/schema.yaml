@@ -64,7 +64,6 @@ properties:
     properties:
       particle_mass_kg: {$ref: "#/definitions/positive"}
       k_bond_n_m: {$ref: "#/definitions/nonneg"}
-      k_tether_n_m: {$ref: "#/definitions/nonneg"}
       damping_kg_s: {$ref: "#/definitions/nonneg"}
       drive_stiffness_n_m: {$ref: "#/definitions/positive"}
       drive_damping_kg_s: {$ref: "#/definitions/nonneg"}
@@ -97,7 +96,6 @@ properties:
         type: object
         additionalProperties: false
         properties:
-          potential: {enum: [soft, wca]}
           cutoff_over_ring_spacing: {type: number, minimum: 0.3, maximum: 2}
           force_safety: {$ref: "#/definitions/positive"}
           friction_over_viscosity: {$ref: "#/definitions/nonneg"}

@@ -155,7 +155,6 @@ class FluidParams:
 class MembraneParams:
     particle_mass_kg: float
     k_bond_n_m: float
-    k_tether_n_m: float
     damping_kg_s: float
     drive_stiffness_n_m: float
     drive_damping_kg_s: float
@@ -193,9 +192,8 @@ class NumericsParams:
     morris_from_config: bool      # coefficient taken from the config's calibrated table
     hydrostatic_initial_density: bool
     density_bound: float
-    wall_potential: str         # soft: A[1 + cos(pi r / rc)];  wca: repulsive LJ, cutoff rc
     wall_cutoff_m: float
-    wall_soft_A_J: float        # A (soft) or epsilon (wca)
+    wall_soft_A_J: float        # soft wall E = A[1 + cos(pi r / rc)]
     wall_friction_gamma_kg_s: float
     settle_s: float
     settle_damping_per_s: float
@@ -284,11 +282,7 @@ def resolve(cfg: Mapping) -> SimulationParams:
     # Soft wall E = A[1 + cos(pi r / rc)] peaks at F = pi A / rc; it must hold the pressure of a
     # full lumen of fluid acting on one fluid particle's face (SPEC 1.5: scale with the weight).
     p_max = fluid.rho0_kg_m3 * fluid.gravity_m_s2 * 2 * geometry.lumen_radius_m
-    wall_force = wall["force_safety"] * p_max * spacing ** 2
-    if wall["potential"] == "soft":
-        soft_A = wall_force * rc / math.pi
-    else:   # WCA force at r = sigma is 24 eps / sigma
-        soft_A = wall_force * (rc / 2 ** (1 / 6)) / 24.0
+    soft_A = wall["force_safety"] * p_max * spacing ** 2 * rc / math.pi
     # No-slip drag: a pairwise friction gamma comparable to the viscous coupling of a fluid pair,
     # ~ eta * spacing (force per relative velocity across one spacing).
     gamma = wall["friction_over_viscosity"] * fluid.viscosity_pa_s * spacing * 10.0
@@ -300,7 +294,7 @@ def resolve(cfg: Mapping) -> SimulationParams:
         morris_viscosity_pa_s=(nset.get("morris_viscosity_pa_s") or {}).get(fname, fluid.viscosity_pa_s),
         morris_from_config=bool(nset.get("morris_viscosity_pa_s")),
         hydrostatic_initial_density=nset["hydrostatic_initial_density"],
-        density_bound=nset["density_bound"], wall_potential=wall["potential"], wall_cutoff_m=rc, wall_soft_A_J=soft_A,
+        density_bound=nset["density_bound"], wall_cutoff_m=rc, wall_soft_A_J=soft_A,
         wall_friction_gamma_kg_s=gamma, settle_s=cfg["numerics"]["settle_s"],
         settle_damping_per_s=cfg["numerics"]["settle_damping_kg_s_per_kg"])
     duration = run_cfg["duration_s"]

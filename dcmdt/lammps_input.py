@@ -105,8 +105,7 @@ def pair_section(p: SimulationParams) -> list[str]:
     if n.density == "summation":
         styles.append("sph/rhosum 1")
     styles.append("sph/taitwater/morris" if n.viscosity == "morris" else "sph/taitwater")
-    wall_style = f"soft {rc:.6e}" if n.wall_potential == "soft" else f"lj/cut {rc:.6e}"
-    styles += [wall_style, f"dpd/ext/tstat 0.0 0.0 {rc:.6e} {p.run.seed}"]
+    styles += [f"soft {rc:.6e}", f"dpd/ext/tstat 0.0 0.0 {rc:.6e} {p.run.seed}"]
     out = [f"pair_style hybrid/overlay {' '.join(styles)}"]
     if n.density == "summation":
         out.append(f"pair_coeff 1 1 sph/rhosum {n.h_density_m:.6e}")
@@ -115,15 +114,10 @@ def pair_section(p: SimulationParams) -> list[str]:
     visc = n.morris_viscosity_pa_s if n.viscosity == "morris" else n.monaghan_alpha
     out.append(f"pair_coeff 1 1 {styles[-3]} {fluid.rho0_kg_m3} {n.c0_m_s} {visc:.6e} {n.h_m:.6e}")
     for t in (2, 3, 4):
-        if n.wall_potential == "soft":
-            out.append(f"pair_coeff 1 {t} soft {n.wall_soft_A_J:.6e} {rc:.6e}")
-        else:   # purely repulsive Lennard-Jones (WCA): cutoff at the minimum, 2^(1/6) sigma
-            out.append(f"pair_coeff 1 {t} lj/cut {n.wall_soft_A_J:.6e} {rc / 2 ** (1 / 6):.6e} {rc:.6e}")
+        out.append(f"pair_coeff 1 {t} soft {n.wall_soft_A_J:.6e} {rc:.6e}")
         g = n.wall_friction_gamma_kg_s
         out.append(f"pair_coeff 1 {t} dpd/ext/tstat {g:.6e} {g:.6e} 1.0 1.0 {rc:.6e}")
     out.append("pair_coeff 2*4 2*4 none")
-    if n.wall_potential == "wca":
-        out.append("pair_modify pair lj/cut shift yes")
     return out
 
 
@@ -172,7 +166,6 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
           "fix rebalance all balance 2000 1.05 shift x 20 1.02 weight group 2 fluid 1.0 rigid 0.05"]
     L += ["variable t equal step*dt",
           "variable rad atom sqrt(y*y+z*z)+1.0e-12",
-          "variable vrad atom (y*vy+z*vz)/v_rad",
           f"variable inward atom ({R_p:.7g}-v_rad)/{R:.7g}",
           "variable speed atom sqrt(vx*vx+vy*vy+vz*vz)"]
     occ_lines, occ_names = lammps_variables(schedule)
