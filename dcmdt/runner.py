@@ -289,6 +289,7 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
         status.update(status="interrupted", last_step=last_step)
         _write_json(rd.run_json, status)
         progress.message(f"interrupted at step {last_step}; resume with --resume")
+        log.close()
         raise
     finally:
         thermo_f.close()
@@ -312,6 +313,7 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
         status.update(status="failed", failure=failure)
         _write_json(rd.run_json, status)
         progress.message(f"FAILED: {failure}")
+        log.close()
         raise SimulationUnstable(failure)
     write_wall_displacement(out, p)
     status.update(density_deviation_percentiles(out, p))
@@ -319,6 +321,7 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
     _write_json(rd.run_json, status)
     progress.message(f"complete: {plan.total_steps} steps in {wall:.1f} s wall; "
                      f"max density deviation {health.max_density_deviation_settled:.4f}")
+    log.close()
     return status
 
 
