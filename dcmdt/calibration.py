@@ -1,5 +1,5 @@
 """Calibrate the Morris viscosity coefficient so that the scheme's effective viscosity,
-measured in a decaying shear wave (dcmdt.verification), equals the fluid's viscosity.
+measured in a steady Kolmogorov flow (dcmdt.verification), equals the fluid's viscosity.
 
 Why: with summation density the SPH fluid carries a numerical dissipation that grows with
 c0 and the kernel support (measured: LOVIS at c0 = 5 m/s, 4 mm spacing, Morris coefficient
@@ -16,7 +16,7 @@ import os
 from pathlib import Path
 
 from .config import SimulationParams
-from .verification import shear_wave_viscosity
+from .verification import kolmogorov_viscosity
 
 TOLERANCE = 0.05      # aim well inside the 10 % acceptance band
 CANDIDATE_FACTORS = (1.0, 0.7, 0.5, 0.35)
@@ -58,7 +58,7 @@ def calibrate(p: SimulationParams, use_cache: bool = True) -> tuple[SimulationPa
     history = []
 
     def measure(eta: float) -> float:
-        m = shear_wave_viscosity(with_model_viscosity(p, eta))
+        m = kolmogorov_viscosity(with_model_viscosity(p, eta))
         history.append({"eta_model_pa_s": eta, "eta_effective_pa_s": m["viscosity_effective_pa_s"]})
         return m["viscosity_effective_pa_s"]
 

@@ -28,6 +28,7 @@ from typing import TextIO
 
 from . import __version__, calibration, geometry as geo, lammps_env, lammps_input, motility
 from .config import ConfigError, SimulationParams, config_hash
+from .trajectory import read_dump
 
 THERMO_KEYS = ["step", "time_s", "atoms", "rho_min", "rho_max", "v_max", "leaked"]
 
@@ -316,7 +317,7 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
         log.close()
         raise SimulationUnstable(failure)
     write_wall_displacement(out, p)
-    status.update(density_deviation_percentiles(out, p))
+    status.update(density_deviation_percentiles(out, p.fluid.rho0_kg_m3, plan.settle_steps))
     status["status"] = "complete"
     _write_json(rd.run_json, status)
     progress.message(f"complete: {plan.total_steps} steps in {wall:.1f} s wall; "
@@ -353,15 +354,13 @@ def write_wall_displacement(out: Path, p: SimulationParams) -> None:
                 w.writerow([f"{t:.5f}", k, rec[f"occlusion_{k}"]])
 
 
-def density_deviation_percentiles(out: Path, p: SimulationParams) -> dict:
+def density_deviation_percentiles(out: Path, rho0: float, settle_steps: int) -> dict:
     """|rho/rho0 - 1| over every fluid particle of every frame after settling: p99, p99.9."""
-    from .trajectory import _read_dump   # trajectory imports nothing from here; kept local
     devs = []
-    settle_steps = int(round(p.numerics.settle_s / p.numerics.dt_s))
     for path in sorted((out / "frames").glob("fluid_c*.lammpstrj.gz")):
-        for step, cols, data in _read_dump(path):
+        for step, cols, data in read_dump(path):
             if step > settle_steps and data.size:
-                devs.append(abs(data[:, cols.index("c_rho")] / p.fluid.rho0_kg_m3 - 1.0))
+                devs.append(abs(data[:, cols.index("c_rho")] / rho0 - 1.0))
     if not devs:
         return {}
     allv = np.concatenate(devs)

@@ -24,7 +24,7 @@ class Frame:
     density_kg_m3: np.ndarray     # (N,)
 
 
-def _read_dump(path: Path) -> Iterator[tuple[int, list[str], np.ndarray]]:
+def read_dump(path: Path) -> Iterator[tuple[int, list[str], np.ndarray]]:
     with gzip.open(path, "rt") as fh:
         while True:
             line = fh.readline()
@@ -52,7 +52,7 @@ def frames(run_dir: str | Path, wave_only: bool = True) -> Iterator[Frame]:
     settle = meta["parameters"]["numerics"]["settle_s"]
     seen = set()
     for path in sorted((run_dir / "frames").glob("fluid_c*.lammpstrj.gz")):
-        for step, cols, data in _read_dump(path):
+        for step, cols, data in read_dump(path):
             if step in seen:
                 continue
             seen.add(step)

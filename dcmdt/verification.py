@@ -1,6 +1,6 @@
 """Verification flows with known answers, run with the engine's own pair settings.
 
-`shear_wave_viscosity`: a periodic box driven by f_x = F sin(k z) (Kolmogorov flow). Its steady
+`kolmogorov_viscosity`: a periodic box driven by f_x = F sin(k z) (Kolmogorov flow). Its steady
 amplitude F / (nu k^2) gives the scheme's *effective* kinematic viscosity, whatever mixes into
 it (Morris term, Monaghan's alpha, the dissipation of particle noise). A decaying wave was
 tried first and rejected: its fitted rate is dominated by noise at low c0.
@@ -18,7 +18,7 @@ from . import lammps_env, lammps_input
 from .config import SimulationParams
 
 
-def shear_wave_viscosity(p: SimulationParams, cells: int = 12, amplitude_m_s: float = 0.01,
+def kolmogorov_viscosity(p: SimulationParams, cells: int = 12, amplitude_m_s: float = 0.01,
                          spin_up_decay_times: float = 3.0, average_decay_times: float = 2.0,
                          workdir: Path | None = None) -> dict:
     """Effective viscosity of the fluid model of `p` from a steady Kolmogorov flow.

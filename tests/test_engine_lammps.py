@@ -19,7 +19,7 @@ import pytest
 from dcmdt import trajectory
 from dcmdt.config import load_config, resolve
 from dcmdt.motility import schedule_for
-from dcmdt.trajectory import _read_dump
+from dcmdt.trajectory import read_dump
 
 from .conftest import ROOT, simulate
 
@@ -75,7 +75,7 @@ def test_neutral_wall_sag_below_5_percent(slow_run):
     R, R_p = p.geometry.lumen_radius_m, meta["geometry"]["membrane_radius_m"]
     checked = 0
     for path in sorted((out / "ovito").glob("*.gz")):
-        for step, cols, d in _read_dump(path):
+        for step, cols, d in read_dump(path):
             t_wave = step * dt - p.numerics.settle_s
             if not (-1.0 < t_wave < -0.01):      # settled, wave not started
                 continue

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from dcmdt.config import load_config, resolve
-from dcmdt.verification import shear_wave_viscosity
+from dcmdt.verification import kolmogorov_viscosity
 
 pytestmark = pytest.mark.lammps
 
@@ -20,7 +20,7 @@ pytestmark = pytest.mark.lammps
 def test_effective_viscosity(fluid, tolerance):
     p = resolve(load_config("quick", {"run": {"fluid": fluid}}))
     assert p.numerics.morris_from_config
-    r = shear_wave_viscosity(p)
+    r = kolmogorov_viscosity(p)
     assert r["viscosity_effective_pa_s"] == pytest.approx(p.fluid.viscosity_pa_s, rel=tolerance)
 
 
@@ -28,5 +28,5 @@ def test_paper_numerics_viscosity_is_reported_not_assumed():
     """The paper's alpha (eq. 11) is used as printed; its effective viscosity is whatever the
     Kolmogorov flow says — it must at least be positive and finite."""
     p = resolve(load_config("quick", {"run": {"numerics": "paper", "fluid": "HIVIS"}}))
-    r = shear_wave_viscosity(p, spin_up_decay_times=1.0, average_decay_times=0.5)
+    r = kolmogorov_viscosity(p, spin_up_decay_times=1.0, average_decay_times=0.5)
     assert 0 < r["viscosity_effective_pa_s"] < 10 * p.fluid.viscosity_pa_s
