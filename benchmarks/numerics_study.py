@@ -3,20 +3,26 @@ paper set: summation density, Monaghan alpha from nu = alpha h c0 / 10, dt = 5e-
 default (consistent) numerics, on one design point. Prints JSON: per case the peak antegrade
 and backflow slice-mean velocities at segments 2 and 6 (3-frame smoothing), the density
 deviation and the cost. It tells how far the paper's numerics are from converged.
-`--variant` adds consistent-numerics cases for the convergence check (doubling c0, halving dt).
+`--variant` adds consistent-numerics cases for the convergence check (doubling c0, halving dt);
+`--seeds` runs every case from several seeded perturbed starts (`run.seed`), so that a change
+of the numerics can be told from the run-to-run spread of the peaks.
 
     python benchmarks/numerics_study.py --speed fast            # quick profile, LOVIS, 0.6
     python benchmarks/numerics_study.py --speed fast --c0 "" \
-        --variant c0x2:numerics.consistent.c0_m_s=10 --variant dt_half:numerics.consistent.cfl=0.125
+        --variant c0x2:numerics.consistent.c0_m_s=10 --variant dt_half:numerics.consistent.cfl=0.125 \
+        --seeds 1,2,3 --duration 24
 """
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
@@ -31,6 +37,11 @@ def main() -> None:
     ap.add_argument("--fluid", default="LOVIS")
     ap.add_argument("--c0", default="0.1,0.3,1,3")
     ap.add_argument("--ranks", type=int, default=2)
+    ap.add_argument("--seeds", default="", help="comma-separated run.seed values (default: config)")
+    ap.add_argument("--duration", type=float, default=None,
+                    help="simulated seconds (default: the whole wave); 24 covers segment 6 "
+                         "of the fast wave")
+    ap.add_argument("--keep", default=None, help="keep the run directories under this folder")
     ap.add_argument("--variant", action="append", default=[], metavar="NAME:KEY=V[;KEY=V]",
                     help="extra consistent-numerics cases, e.g. "
                          "'c0x2:numerics.consistent.c0_m_s=10' (convergence checks)")
@@ -39,22 +50,28 @@ def main() -> None:
     for v in args.variant:
         name, _, sets = v.partition(":")
         cases.append((f"consistent:{name}", None, sets.split(";")))
+    seeds = [int(x) for x in args.seeds.split(",") if x] or [None]
     results = []
     with tempfile.TemporaryDirectory() as tmp:
-        for numerics, c0, sets in cases:
-            out = Path(tmp) / f"{numerics.replace(':', '_')}_{c0}"
+        base = Path(args.keep) if args.keep else Path(tmp)
+        for (numerics, c0, sets), seed in [(c, s) for c in cases for s in seeds]:
+            out = base / f"{numerics.replace(':', '_')}_{c0}_seed{seed}"
             cmd = [sys.executable, "-m", "dcmdt.cli", "simulate", "--quiet", "--profile", "quick",
                    "--numerics", numerics.split(":")[0], "--speed", args.speed,
                    "--fluid", args.fluid, "--ranks", str(args.ranks), "--out", str(out)]
             if c0 is not None:
                 cmd += ["--set", f"numerics.paper.c0_m_s={c0}"]
+            if seed is not None:
+                cmd += ["--set", f"run.seed={seed}"]
+            if args.duration:
+                cmd += ["--duration", str(args.duration)]
             for item in sets:
                 cmd += ["--set", item]
             proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
             meta = json.loads((out / "run.json").read_text()) if (out / "run.json").exists() else {}
             row = {"numerics": numerics, "c0_m_s": c0 if c0 is not None else
                    meta.get("parameters", {}).get("numerics", {}).get("c0_m_s"),
-                   "status": meta.get("status", proc.stderr[-300:])}
+                   "seed": meta.get("seed", seed), "status": meta.get("status", proc.stderr[-300:])}
             if meta:
                 row.update(max_density_deviation=meta.get("max_density_deviation"),
                            density_deviation_p999=meta.get("density_deviation_p999"),
@@ -66,7 +83,38 @@ def main() -> None:
             results.append(row)
             print(json.dumps(row), file=sys.stderr, flush=True)
     print(json.dumps({"benchmark": "numerics_study", "speed": args.speed, "fluid": args.fluid,
-                      "fill": 0.6, "profile": "quick", "cases": results}, indent=2))
+                      "fill": 0.6, "profile": "quick", "cases": results,
+                      "summary": summarise(results)}, indent=2))
+
+
+def summarise(results: list[dict]) -> list[dict]:
+    """Per case: mean and sample standard deviation of each peak over the seeds, and the change
+    of the mean against the default (consistent) case, in % and in units of the standard error
+    of that difference."""
+    keys = sorted({k for r in results for k in r if k.startswith("segment_")})
+    by_case: dict[tuple, list[dict]] = {}
+    for r in results:
+        if r.get("status") == "complete":
+            by_case.setdefault((r["numerics"], r["c0_m_s"]), []).append(r)
+    stats = {}
+    for case, rows in by_case.items():
+        stats[case] = {k: (float(np.mean([r[k] for r in rows])),
+                           float(np.std([r[k] for r in rows], ddof=1)) if len(rows) > 1 else None,
+                           len(rows)) for k in keys}
+    ref = next((c for c in stats if c[0] == "consistent"), None)
+    out = []
+    for case, st in stats.items():
+        row = {"numerics": case[0], "c0_m_s": case[1], "runs": st[keys[0]][2] if keys else 0}
+        for k, (m, sd, n) in st.items():
+            row[k] = {"mean": round(m, 3), "sd": None if sd is None else round(sd, 3)}
+            if ref and case != ref:
+                m0, sd0, n0 = stats[ref][k]
+                row[k]["change_pct"] = round(100 * (m - m0) / abs(m0), 1) if m0 else None
+                if sd is not None and sd0 is not None:
+                    se = math.sqrt(sd ** 2 / n + sd0 ** 2 / n0)
+                    row[k]["change_in_se"] = round((m - m0) / se, 2) if se > 0 else None
+        out.append(row)
+    return out
 
 
 if __name__ == "__main__":

@@ -46,6 +46,9 @@ motility:
   contracted_hold_phase: 0.0
   slow_relax_phase: 1.0              # +0.6 -> 0, slower than contraction (viscoelastic wall)
   start_s: 0.0                       # wave start after the settling phase
+  direction: antegrade               # antegrade (segment 1 -> 10) | retrograde (10 -> 1)
+  waves: 1                           # repeated waves ...
+  rest_s: 0.0                        # ... with this pause between them
   table_csv: null                    # pattern=table: CSV with columns time_s, segment, occlusion
 
 numerics:
@@ -59,6 +62,7 @@ numerics:
     # flow, dcmdt.verification) matches the fluid. Resolution-specific: set in the profiles;
     # null here = calibrate automatically (cached) before the run.
     morris_viscosity_pa_s: null
+    morris_effective_pa_s: null      # what the calibrated coefficients give (profiles)
     hydrostatic_initial_density: false
     density_bound: 0.05              # health stop beyond this density deviation
   paper:
@@ -74,8 +78,40 @@ numerics:
     cutoff_over_ring_spacing: 1.5    # soft repulsion range; blocks the 5 x 6.3 mm membrane gaps
     force_safety: 4.0                # peak wall force / (rho g 2R spacing^2)
     friction_over_viscosity: 1.0     # no-slip drag gamma, in units of the fluid's SPH viscous coupling
+    friction_reach_over_spacing: 0.25 # the drag acts up to rc + this x fluid spacing, weight 1
   settle_s: 1.5                      # damped settling (3 stages, damping 1, 0.1, 0.01x) before the wave
   settle_damping_kg_s_per_kg: 200.0  # fix viscous gamma / particle mass during settling
+
+# Model extensions (issue 3; docs/extensions.md): all off by default. Public names for
+# `dcmdt simulate --effect NAME=VALUE` are listed in dcmdt/effects.py.
+effects:
+  rheology:
+    model: newtonian                 # newtonian | power_law | cross
+    K_pa_s_n: null                   # power law tau = K gd^n; null = the fluid's measured K
+    n: null                          # null = the fluid's measured n
+    eta_min_pa_s: null               # caps; null = 0.1 x and 10 x the Newtonian fit
+    eta_max_pa_s: null
+    cross_eta0_pa_s: null            # Cross: eta_inf + (eta0 - eta_inf) / (1 + (lambda gd)^m);
+    cross_eta_inf_pa_s: null         #   null eta0/eta_inf = the caps
+    cross_lambda_s: 1.0
+    cross_m: 0.5
+    # numerical representation (dcmdt/rheology.py): viscosity classes (atom types) log-spaced
+    # over eta(gd) for gd in shear_rate_range_s, re-assigned every update_every_s from the
+    # particle's SPH strain rate smoothed over smoothing_s
+    classes: 16
+    shear_rate_range_s: [0.01, 100.0]
+    update_every_s: 0.05
+    smoothing_s: 0.25
+  timing_offset_s: 0.0               # wave starts this much later (> 0) or earlier (< 0)
+  occlusion_scale: 1.0               # contraction amplitude x factor
+  segment_irregularity:              # per-segment contraction amplitude factors
+    factors: null                    # explicit list, one per segment, or
+    spread: 0.0                      # uniform 1 +- spread (seeded)
+    seed: 1
+  tilt_deg: 0.0                      # gravity rotated about y; > 0 raises the hepatic flexure
+  membrane_stiffness_scale: 1.0      # wall tone: tether and bonds x factor
+  fill_error: 0.0                    # actual volume = nominal x (1 + fill_error)
+  adaptive_tone: false               # neutral lumen shrunk to the content volume
 
 resolution:
   fluid_spacing_m: 4.0e-3
@@ -91,4 +127,6 @@ run:
   checkpoint_interval_s: 5.0
   thermo_interval_s: 0.05
   leak_tolerance_particles: 0
-  seed: 20220113
+  seed: 20220113                    # every random draw of a run (start perturbation, noise)
+  initial_jitter_over_spacing: 0.02  # seeded random shift of the fluid lattice (+-, per axis):
+                                     # change `seed` for an ensemble of perturbed starts

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: dcmdt configuration (config/config.yaml merged with a profile)
 type: object
 additionalProperties: false
-required: [geometry, fluid, membrane, motility, numerics, resolution, run]
+required: [geometry, fluid, membrane, motility, numerics, effects, resolution, run]
 definitions:
   positive: {type: number, exclusiveMinimum: 0}
   nonneg: {type: number, minimum: 0}
@@ -27,6 +27,10 @@ definitions:
       dt_s: {type: number, exclusiveMinimum: 0, maximum: 0.01}
       hydrostatic_initial_density: {type: boolean}
       morris_viscosity_pa_s:
+        oneOf:
+          - {type: "null"}
+          - {$ref: "#/definitions/per_fluid"}
+      morris_effective_pa_s:
         oneOf:
           - {type: "null"}
           - {$ref: "#/definitions/per_fluid"}
@@ -84,6 +88,9 @@ properties:
       contracted_hold_phase: {$ref: "#/definitions/nonneg"}
       slow_relax_phase: {$ref: "#/definitions/positive"}
       start_s: {$ref: "#/definitions/nonneg"}
+      direction: {enum: [antegrade, retrograde]}
+      waves: {type: integer, minimum: 1, maximum: 20}
+      rest_s: {$ref: "#/definitions/nonneg"}
       table_csv: {type: [string, "null"]}
   numerics:
     type: object
@@ -99,8 +106,52 @@ properties:
           cutoff_over_ring_spacing: {type: number, minimum: 0.3, maximum: 2}
           force_safety: {$ref: "#/definitions/positive"}
           friction_over_viscosity: {$ref: "#/definitions/nonneg"}
+          friction_reach_over_spacing: {type: number, minimum: 0, maximum: 2}
       settle_s: {$ref: "#/definitions/nonneg"}
       settle_damping_kg_s_per_kg: {$ref: "#/definitions/nonneg"}
+  effects:
+    type: object
+    additionalProperties: false
+    required: [rheology, timing_offset_s, occlusion_scale, segment_irregularity, tilt_deg,
+               membrane_stiffness_scale, fill_error, adaptive_tone]
+    properties:
+      rheology:
+        type: object
+        additionalProperties: false
+        properties:
+          model: {enum: [newtonian, power_law, cross]}
+          K_pa_s_n: {oneOf: [{type: "null"}, {type: number, exclusiveMinimum: 0}]}
+          n: {oneOf: [{type: "null"}, {type: number, exclusiveMinimum: 0, maximum: 2}]}
+          eta_min_pa_s: {oneOf: [{type: "null"}, {type: number, exclusiveMinimum: 0}]}
+          eta_max_pa_s: {oneOf: [{type: "null"}, {type: number, exclusiveMinimum: 0}]}
+          cross_eta0_pa_s: {oneOf: [{type: "null"}, {type: number, exclusiveMinimum: 0}]}
+          cross_eta_inf_pa_s: {oneOf: [{type: "null"}, {type: number, minimum: 0}]}
+          cross_lambda_s: {type: number, exclusiveMinimum: 0}
+          cross_m: {type: number, exclusiveMinimum: 0}
+          classes: {type: integer, minimum: 2, maximum: 40}
+          shear_rate_range_s:
+            type: array
+            items: {type: number, exclusiveMinimum: 0}
+            minItems: 2
+            maxItems: 2
+          update_every_s: {type: number, exclusiveMinimum: 0, maximum: 1}
+          smoothing_s: {type: number, exclusiveMinimum: 0, maximum: 10}
+      timing_offset_s: {type: number, minimum: -60, maximum: 60}
+      occlusion_scale: {type: number, exclusiveMinimum: 0, maximum: 1.5}
+      segment_irregularity:
+        type: object
+        additionalProperties: false
+        properties:
+          factors:
+            oneOf:
+              - {type: "null"}
+              - {type: array, items: {type: number, exclusiveMinimum: 0}}
+          spread: {type: number, minimum: 0, exclusiveMaximum: 0.5}
+          seed: {type: integer, minimum: 0}
+      tilt_deg: {type: number, minimum: -90, maximum: 90}
+      membrane_stiffness_scale: {type: number, exclusiveMinimum: 0, maximum: 100}
+      fill_error: {type: number, exclusiveMinimum: -0.5, exclusiveMaximum: 0.5}
+      adaptive_tone: {type: boolean}
   resolution:
     type: object
     additionalProperties: false
@@ -124,3 +175,4 @@ properties:
       thermo_interval_s: {$ref: "#/definitions/positive"}
       leak_tolerance_particles: {type: integer, minimum: 0}
       seed: {type: integer, minimum: 0}
+      initial_jitter_over_spacing: {type: number, minimum: 0, maximum: 0.2}

@@ -31,14 +31,20 @@ def _key(p: SimulationParams) -> str:
     n = dataclasses.asdict(p.numerics)
     n.pop("morris_viscosity_pa_s")
     n.pop("morris_from_config")
+    n.pop("morris_effective_pa_s")
     blob = json.dumps({"flow": "kolmogorov-v2", "numerics": n, "rho0": p.fluid.rho0_kg_m3,
                        "eta": p.fluid.viscosity_pa_s}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
-def with_model_viscosity(p: SimulationParams, eta_model: float) -> SimulationParams:
-    return dataclasses.replace(p, numerics=dataclasses.replace(p.numerics,
-                                                               morris_viscosity_pa_s=eta_model))
+def with_model_viscosity(p: SimulationParams, eta_model: float,
+                         eta_effective: float | None = None) -> SimulationParams:
+    """`p` with the Morris coefficient `eta_model` (and, if measured, the effective viscosity
+    it gives, from which the rheology classes take the scheme's numerical viscosity)."""
+    return dataclasses.replace(p, numerics=dataclasses.replace(
+        p.numerics, morris_viscosity_pa_s=eta_model,
+        morris_effective_pa_s=eta_effective if eta_effective is not None
+        else p.numerics.morris_effective_pa_s))
 
 
 def calibrate(p: SimulationParams, use_cache: bool = True) -> tuple[SimulationParams, dict]:
@@ -49,11 +55,13 @@ def calibrate(p: SimulationParams, use_cache: bool = True) -> tuple[SimulationPa
     if p.numerics.morris_from_config:
         return p, {"method": "calibrated table in the config (numerics.*.morris_viscosity_pa_s)",
                    "eta_model_pa_s": p.numerics.morris_viscosity_pa_s,
+                   "eta_effective_pa_s": p.numerics.morris_effective_pa_s,
                    "target_pa_s": p.fluid.viscosity_pa_s}
     cache = _cache_dir() / f"{_key(p)}.json"
     if use_cache and cache.exists():
         record = json.loads(cache.read_text())
-        return with_model_viscosity(p, record["eta_model_pa_s"]), record
+        return with_model_viscosity(p, record["eta_model_pa_s"],
+                                    record.get("eta_effective_pa_s")), record
     target = p.fluid.viscosity_pa_s
     history = []
 
@@ -84,4 +92,4 @@ def calibrate(p: SimulationParams, use_cache: bool = True) -> tuple[SimulationPa
               "relative_error": best["eta_effective_pa_s"] / target - 1, "history": history}
     cache.parent.mkdir(parents=True, exist_ok=True)
     cache.write_text(json.dumps(record, indent=2))
-    return with_model_viscosity(p, record["eta_model_pa_s"]), record
+    return with_model_viscosity(p, record["eta_model_pa_s"], record["eta_effective_pa_s"]), record

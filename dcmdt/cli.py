@@ -12,7 +12,8 @@ import sys
 from pathlib import Path
 
 from . import geometry as geo
-from .config import PROFILES, ConfigError, load_config, resolve
+from .config import PROFILES, ConfigError, load_config, motility_preset, resolve
+from .effects import effect_override
 
 
 def _positive_float(name: str):
@@ -94,6 +95,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--profile", choices=PROFILES, default="quick")
     g.add_argument("--fill", type=_fill, default=0.6)
     g.add_argument("--json", action="store_true", help="print JSON")
+    g.add_argument("--effect", action="append", default=[], metavar="NAME=VALUE",
+                   help="a model extension (fill_error, adaptive_tone, tilt_deg change the fill)")
 
     s = sub.add_parser("simulate", help="run the twin in LAMMPS")
     s.add_argument("--profile", choices=PROFILES, default="quick")
@@ -110,6 +113,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a config key, e.g. --set numerics.paper.c0_m_s=0.3 "
                         "(validated like the config file)")
+    s.add_argument("--effect", action="append", default=[], metavar="NAME=VALUE",
+                   help="switch on a model extension, e.g. --effect tilt_deg=10, "
+                        "--effect rheology=power_law --effect rheology.n=0.8 (dcmdt/effects.py)")
+    s.add_argument("--motility", default=None, metavar="NAME",
+                   help="a motility pattern of config/motility/ (retrograde, repeated, haps)")
     s.add_argument("--quiet", action="store_true")
     return parser
 
@@ -118,10 +126,15 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         if args.command == "geometry":
-            cfg = load_config(args.profile, {"run": {"fill": args.fill}})
+            overrides = {"run": {"fill": args.fill}}
+            for item in args.effect:
+                overrides = _merge(overrides, effect_override(item))
+            cfg = load_config(args.profile, overrides)
             p = resolve(cfg)
-            summary = geo.build(p.geometry, p.numerics, p.fluid.volume_ml).summary(p.geometry)
-            summary.update(profile=args.profile, fill=args.fill)
+            summary = geo.build(p.geometry, p.numerics, p.fluid.volume_ml,
+                                gravity_direction=p.fluid.gravity_direction).summary(p.geometry)
+            summary.update(profile=args.profile, fill=args.fill, effects=p.effects.active(),
+                           lumen_radius_m=p.geometry.lumen_radius_m)
             if args.json:
                 print(json.dumps(summary, indent=2))
             else:
@@ -134,6 +147,10 @@ def main(argv: list[str] | None = None) -> int:
             overrides["run"]["numerics"] = args.numerics
         if args.duration:
             overrides["run"]["duration_s"] = args.duration
+        if args.motility:
+            overrides = _merge(overrides, motility_preset(args.motility))
+        for item in args.effect:
+            overrides = _merge(overrides, effect_override(item))
         for item in args.set:
             overrides = _merge(overrides, _set_override(item))
         cfg = load_config(args.profile, overrides)

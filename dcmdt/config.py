@@ -69,6 +69,18 @@ def load_config(profile: str = "quick", overrides: Mapping | None = None,
     return cfg
 
 
+def motility_presets() -> list[str]:
+    return sorted(p.stem for p in (CONFIG_DIR / "motility").glob("*.yaml"))
+
+
+def motility_preset(name: str) -> dict:
+    """Overrides of a named motility pattern, `config/motility/<name>.yaml` (data, no code)."""
+    if name not in motility_presets():
+        raise ConfigError(f"argument --motility has value {name!r}; allowed: one of "
+                          f"{motility_presets()} (files in config/motility/)")
+    return yaml.safe_load((CONFIG_DIR / "motility" / f"{name}.yaml").read_text()) or {}
+
+
 def validate_config(cfg: Mapping) -> None:
     schema = yaml.safe_load((CONFIG_DIR / "schema.yaml").read_text())
     body = {k: v for k, v in cfg.items() if k != "profile"}
@@ -145,6 +157,7 @@ class FluidParams:
     power_law_n: float
     volume_ml: float
     gravity_m_s2: float
+    gravity_direction: tuple[float, float, float] = (0.0, 0.0, -1.0)   # effects.tilt_deg
 
     @property
     def kinematic_viscosity_m2_s(self) -> float:
@@ -174,6 +187,11 @@ class MotilityParams:
     slow_relax_phase: float
     start_s: float
     table_csv: str | None
+    direction: str = "antegrade"   # antegrade | retrograde
+    waves: int = 1
+    rest_s: float = 0.0            # pause between repeated waves
+    segment_factors: tuple[float, ...] | None = None   # contraction amplitude factor per segment
+                                                       # (effects: occlusion scale x irregularity)
 
 
 @dataclass(frozen=True)
@@ -195,8 +213,10 @@ class NumericsParams:
     wall_cutoff_m: float
     wall_soft_A_J: float        # soft wall E = A[1 + cos(pi r / rc)]
     wall_friction_gamma_kg_s: float
+    wall_friction_cutoff_m: float   # reach of the no-slip drag (beyond the soft wall)
     settle_s: float
     settle_damping_per_s: float
+    morris_effective_pa_s: float | None = None   # what the coefficient gives (measured)
 
 
 @dataclass(frozen=True)
@@ -209,6 +229,7 @@ class RunParams:
     thermo_interval_s: float
     leak_tolerance_particles: int
     seed: int
+    initial_jitter_over_spacing: float
 
 
 @dataclass(frozen=True)
@@ -219,6 +240,7 @@ class SimulationParams:
     motility: MotilityParams
     numerics: NumericsParams
     run: RunParams
+    effects: Any = None           # dcmdt.effects.EffectsParams (the extensions, all off = baseline)
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -250,24 +272,54 @@ def _time_step(spacing: float, h: float, c0: float, nu: float, cfl: float,
 
 
 def resolve(cfg: Mapping) -> SimulationParams:
-    """Map a validated config to the engine's typed, fully derived parameters."""
+    """Map a validated config to the engine's typed, fully derived parameters, with the model
+    extensions of `effects` applied (all off: exactly the baseline's parameters)."""
+    from . import effects as fx       # effects needs nothing from here but ConfigError: late
     run_cfg = cfg["run"]
     geometry = geometry_params(cfg)
     fname = run_cfg["fluid"]
     f = cfg["fluid"]
+    try:
+        eff = fx.resolve_effects(cfg, fname, geometry.segments)
+    except fx.EffectError as exc:
+        raise ConfigError(str(exc)) from None
     fluid = FluidParams(
         name=fname, rho0_kg_m3=f["rho_kg_m3"][fname], viscosity_pa_s=f["viscosity_pa_s"][fname],
         power_law_K_pa_s_n=f["power_law_K_pa_s_n"][fname], power_law_n=f["power_law_n"][fname],
-        volume_ml=fluid_volume_ml(cfg, run_cfg["fill"]), gravity_m_s2=f["gravity_m_s2"])
-    membrane = MembraneParams(**cfg["membrane"])
+        volume_ml=fluid_volume_ml(cfg, run_cfg["fill"]) * (1.0 + eff.fill_error),
+        gravity_m_s2=f["gravity_m_s2"], gravity_direction=fx.gravity_direction(eff.tilt_deg))
+    mem = dict(cfg["membrane"])
+    if eff.membrane_stiffness_scale != 1.0:
+        s_ = eff.membrane_stiffness_scale
+        mem["k_bond_n_m"] *= s_
+        mem["drive_stiffness_n_m"] *= s_
+        mem["drive_damping_kg_s"] *= math.sqrt(s_)      # same damping ratio
+    membrane = MembraneParams(**mem)
     m = cfg["motility"]
+    start = m["start_s"] + eff.timing_offset_s
+    if start < 0:
+        raise ConfigError(f"config key 'effects.timing_offset_s' has value {eff.timing_offset_s!r}; "
+                          f"allowed: >= -motility.start_s ({-m['start_s']}) (the wave cannot "
+                          "start before the settling phase ends; raise motility.start_s)")
+    # contraction amplitude factor per segment: occlusion_scale x segment irregularity
+    factors = tuple(round(eff.occlusion_scale * x, 9) for x in eff.segment_factors)
+    peak = m["contraction_occlusion"] * max(factors)
+    if peak >= 0.95:
+        raise ConfigError(f"config key 'effects.occlusion_scale' has value {eff.occlusion_scale!r} "
+                          f"(with segment factors up to {max(eff.segment_factors)}): a peak "
+                          f"occlusion of {peak:.3f}; allowed: peak occlusion < 0.95")
     motility = MotilityParams(
         pattern=m["pattern"], speed_name=run_cfg["speed"], speed_m_s=m["speed_m_s"][run_cfg["speed"]],
         **{k: m[k] for k in ("relaxation_occlusion", "contraction_occlusion", "relax_phase",
                              "relaxed_hold_phase", "contract_phase", "contracted_hold_phase",
-                             "slow_relax_phase", "start_s", "table_csv")})
+                             "slow_relax_phase", "table_csv", "direction", "waves", "rest_s")},
+        start_s=start, segment_factors=None if all(x == 1.0 for x in factors) else factors)
     nset = cfg["numerics"][run_cfg["numerics"]]
     spacing = cfg["resolution"]["fluid_spacing_m"]
+    if eff.adaptive_tone:
+        from .geometry import adaptive_lumen_radius
+        geometry = adaptive_lumen_radius(geometry, spacing, fluid.volume_ml,
+                                         cfg["numerics"]["wall"]["cutoff_over_ring_spacing"])
     h = nset["h_over_spacing"] * spacing
     nu = fluid.kinematic_viscosity_m2_s
     if "dt_s" in nset:
@@ -283,7 +335,8 @@ def resolve(cfg: Mapping) -> SimulationParams:
     # full lumen of fluid acting on one fluid particle's face (SPEC 1.5: scale with the weight).
     p_max = fluid.rho0_kg_m3 * fluid.gravity_m_s2 * 2 * geometry.lumen_radius_m
     soft_A = wall["force_safety"] * p_max * spacing ** 2 * rc / math.pi
-    # No-slip drag: a pairwise friction gamma comparable to the viscous coupling of a fluid pair,
+    # No-slip drag: a pairwise friction gamma comparable to the viscous coupling of a fluid pair
+    # (for the fluid viscosity; lammps_input scales it to the Morris coefficient in use),
     # ~ eta * spacing (force per relative velocity across one spacing).
     gamma = wall["friction_over_viscosity"] * fluid.viscosity_pa_s * spacing * 10.0
     numerics = NumericsParams(
@@ -293,9 +346,11 @@ def resolve(cfg: Mapping) -> SimulationParams:
         dt_s=dt, monaghan_alpha=alpha,
         morris_viscosity_pa_s=(nset.get("morris_viscosity_pa_s") or {}).get(fname, fluid.viscosity_pa_s),
         morris_from_config=bool(nset.get("morris_viscosity_pa_s")),
+        morris_effective_pa_s=(nset.get("morris_effective_pa_s") or {}).get(fname),
         hydrostatic_initial_density=nset["hydrostatic_initial_density"],
         density_bound=nset["density_bound"], wall_cutoff_m=rc, wall_soft_A_J=soft_A,
-        wall_friction_gamma_kg_s=gamma, settle_s=cfg["numerics"]["settle_s"],
+        wall_friction_gamma_kg_s=gamma,
+        wall_friction_cutoff_m=rc + wall["friction_reach_over_spacing"] * spacing, settle_s=cfg["numerics"]["settle_s"],
         settle_damping_per_s=cfg["numerics"]["settle_damping_kg_s_per_kg"])
     duration = run_cfg["duration_s"]
     if duration == "auto":
@@ -305,5 +360,6 @@ def resolve(cfg: Mapping) -> SimulationParams:
     run = RunParams(profile=cfg.get("profile", "custom"), duration_s=duration,
                     **{k: run_cfg[k] for k in ("output_interval_s", "ovito_interval_s",
                                                "checkpoint_interval_s", "thermo_interval_s",
-                                               "leak_tolerance_particles", "seed")})
-    return SimulationParams(geometry, fluid, membrane, motility, numerics, run)
+                                               "leak_tolerance_particles", "seed",
+                                               "initial_jitter_over_spacing")})
+    return SimulationParams(geometry, fluid, membrane, motility, numerics, run, eff)

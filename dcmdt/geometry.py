@@ -101,8 +101,9 @@ def _disk(radius: float, spacing: float, x: float, z_max: float = math.inf) -> n
     return pts
 
 
-def _fluid_lattice(R: float, spacing: float, x0: float, x1: float) -> np.ndarray:
-    """Simple-cubic lattice points inside the lumen, x0..x1."""
+def _fluid_lattice(R: float, spacing: float, x0: float, x1: float, inset: float = 0.3
+                   ) -> np.ndarray:
+    """Simple-cubic lattice points inside the lumen (radius R - inset * spacing), x0..x1."""
     nx = int(math.floor((x1 - x0) / spacing)) + 1
     xs = x0 + np.arange(nx) * spacing
     n = int(math.ceil(R / spacing))
@@ -110,14 +111,19 @@ def _fluid_lattice(R: float, spacing: float, x0: float, x1: float) -> np.ndarray
     yy, zz = np.meshgrid(cs, cs, indexing="ij")
     # 0.3 s (not 0.5 s) from the wall: at coarse spacing the cubes inside R - s/2 cannot hold
     # the paper's 80 % volume; the settling phase relaxes the small initial wall overlap.
-    inside = np.sqrt(yy ** 2 + zz ** 2) <= R - 0.3 * spacing + 1e-12
+    inside = np.sqrt(yy ** 2 + zz ** 2) <= R - inset * spacing + 1e-12
     yz = np.column_stack([yy[inside], zz[inside]])
     return np.column_stack([np.repeat(xs, yz.shape[0]), np.tile(yz[:, 0], nx),
                             np.tile(yz[:, 1], nx)])
 
 
-def build(geometry: GeometryParams, numerics: NumericsParams, fluid_volume_ml: float) -> Particles:
-    """All particles and bonds of the twin for a fluid volume."""
+def build(geometry: GeometryParams, numerics: NumericsParams, fluid_volume_ml: float,
+          jitter_over_spacing: float = 0.0, seed: int = 0,
+          gravity_direction: tuple[float, float, float] = (0.0, 0.0, -1.0)) -> Particles:
+    """All particles and bonds of the twin for a fluid volume. The fluid fills the lattice from
+    the bottom up along -gravity (a tilted twin is filled level, as the DCM would be);
+    `jitter_over_spacing` shifts each fluid particle by a seeded uniform draw in
+    +-jitter*spacing per axis (perturbed starts for ensembles); the counts do not depend on it."""
     g = geometry
     R, r0, ppr = g.lumen_radius_m, g.ring_spacing_m, g.particles_per_ring
     s = numerics.fluid_spacing_m
@@ -172,15 +178,23 @@ def build(geometry: GeometryParams, numerics: NumericsParams, fluid_volume_ml: f
     x1 = g.weir_x_m - offset - 0.5 * s
     lattice = _fluid_lattice(R, s, x0, x1)
     target = fluid_volume_ml * 1e-6 / s ** 3
+    if lattice.shape[0] < round(target):
+        # a (nearly) full lumen: start the outermost layer inside the wall's soft layer;
+        # the settling phase pushes it out (adaptive_tone, high fill at coarse spacing)
+        lattice = _fluid_lattice(R, s, x0, x1, inset=-0.3)
     z_sorted = np.sort(lattice[:, 2])
     n_target = int(round(target))
     if n_target > z_sorted.size:
         raise ValueError(f"fluid volume {fluid_volume_ml:.1f} mL does not fit in the compartment "
                          f"({z_sorted.size * s ** 3 * 1e6:.1f} mL at most)")
     # lattice layers are discrete in z: fill whole layers below, then part of the top layer
-    order = np.lexsort((lattice[:, 0], np.abs(lattice[:, 1]), lattice[:, 2]))
+    height = fluid_height(lattice, gravity_direction)
+    order = np.lexsort((lattice[:, 0], np.abs(lattice[:, 1]), height))
     fluid = lattice[order[:n_target]]
-    level = float(fluid[:, 2].max() + 0.5 * s) if n_target else -R
+    level = float(height[order[:n_target]].max() + 0.5 * s) if n_target else -R
+    if jitter_over_spacing > 0:
+        rng = np.random.default_rng(seed)
+        fluid = fluid + rng.uniform(-jitter_over_spacing, jitter_over_spacing, fluid.shape) * s
 
     pos_all = np.vstack([np.asarray(pos, dtype=float), fluid])
     typ_all = np.concatenate([np.asarray(typ, dtype=int), np.full(len(fluid), FLUID)])
@@ -190,8 +204,33 @@ def build(geometry: GeometryParams, numerics: NumericsParams, fluid_volume_ml: f
                      offset, Rp, level, s, membrane_mask)
 
 
-def hydrostatic_density(z: np.ndarray, level_z: float, rho0: float, c0: float,
+def fluid_height(position: np.ndarray, gravity_direction: tuple[float, float, float]
+                 ) -> np.ndarray:
+    """Height against gravity, -g_hat . r (= z when the twin lies horizontal)."""
+    gx, gy, gz = gravity_direction
+    if (gx, gy, gz) == (0.0, 0.0, -1.0):
+        return position[:, 2].copy()
+    return -(gx * position[:, 0] + gy * position[:, 1] + gz * position[:, 2])
+
+
+def adaptive_lumen_radius(g: GeometryParams, spacing: float, fluid_volume_ml: float,
+                          cutoff_over_ring_spacing: float) -> GeometryParams:
+    """`adaptive_tone`: the neutral lumen shrunk to the content volume, pi R^2 L = V over the
+    fluid's length L between the caecum cap's and the weir's boundaries (no air gap). The weir
+    keeps its absolute height (capped just below the new lumen top), so the hepatic flexure
+    still spills what the wave lifts above it."""
+    import dataclasses
+    offset = max(cutoff_over_ring_spacing * g.ring_spacing_m - 0.5 * spacing, 0.0)
+    length = g.weir_x_m - 2 * offset
+    R = math.sqrt(fluid_volume_ml * 1e-6 / (math.pi * length))
+    if R >= g.lumen_radius_m:
+        return g
+    weir = min(g.flexure_weir_top_over_R * g.lumen_radius_m / R, 0.999)
+    return dataclasses.replace(g, lumen_radius_m=round(R, 6), flexure_weir_top_over_R=weir)
+
+
+def hydrostatic_density(height: np.ndarray, level: float, rho0: float, c0: float,
                         g: float) -> np.ndarray:
-    """Tait density that balances the hydrostatic pressure rho0 g (level - z) (SPEC 1.5)."""
-    pressure = rho0 * g * np.clip(level_z - z, 0.0, None)
+    """Tait density that balances the hydrostatic pressure rho0 g (level - height) (SPEC 1.5)."""
+    pressure = rho0 * g * np.clip(level - height, 0.0, None)
     return rho0 * (1.0 + 7.0 * pressure / (rho0 * c0 * c0)) ** (1.0 / 7.0)

@@ -64,7 +64,13 @@ def environment() -> dict[str, str]:
     return env
 
 
-def command(input_file: str, log_file: str, ranks: int) -> list[str]:
+def command(input_file: str, log_file: str, ranks: int, rheology_spec: str | None = None
+            ) -> list[str]:
+    """The MPI command line of a run: the `lmp` binary, or, for a run with shear-thinning
+    rheology, the same LAMMPS library driven from Python (dcmdt.rheology_driver)."""
+    if rheology_spec:
+        return [str(mpiexec()), "-n", str(ranks), sys.executable, "-m", "dcmdt.rheology_driver",
+                input_file, rheology_spec, log_file]
     return [str(mpiexec()), "-n", str(ranks), str(lmp_binary()), "-in", input_file,
             "-log", log_file, "-nocite"]
 

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from . import geometry as geo
+from . import rheology
 from .config import SimulationParams
 from .motility import Schedule, lammps_variables
 
@@ -66,18 +67,23 @@ def write_data(path: Path, particles: geo.Particles, p: SimulationParams) -> Non
     rho = np.full(n, p.fluid.rho0_kg_m3)
     fluid = particles.atom_type == geo.FLUID
     if p.numerics.hydrostatic_initial_density:
-        rho[fluid] = geo.hydrostatic_density(pos[fluid, 2], particles.fluid_level_z_m,
+        height = geo.fluid_height(pos[fluid], p.fluid.gravity_direction)
+        rho[fluid] = geo.hydrostatic_density(height, particles.fluid_level_z_m,
                                              p.fluid.rho0_kg_m3, p.numerics.c0_m_s,
                                              p.fluid.gravity_m_s2)
     fluid_mass = p.fluid.rho0_kg_m3 * particles.fluid_spacing_m ** 3
+    classes = rheology.classes_for(p)
+    extra = classes.types[1:] if classes else ()
     lines = ["dcmdt system (SI units)", "",
-             f"{n} atoms", "4 atom types", f"{particles.bonds.shape[0]} bonds", "2 bond types", "",
+             f"{n} atoms", f"{4 + len(extra)} atom types", f"{particles.bonds.shape[0]} bonds",
+             "2 bond types", "",
              f"{lo[0]:.6f} {hi[0]:.6f} xlo xhi", f"{lo[1]:.6f} {hi[1]:.6f} ylo yhi",
              f"{lo[2]:.6f} {hi[2]:.6f} zlo zhi", "", "Masses", "",
              f"1 {fluid_mass:.6e}"]
     # Wall types carry an SPH mass (their share of the density summation, filling the soft
     # wall's exclusion layer); their inertia is the per-atom mass set in the input script.
     lines += [f"{t} {wall_sph_mass(particles, p):.6e}" for t in (2, 3, 4)]
+    lines += [f"{t} {fluid_mass:.6e}" for t in extra]      # viscosity classes: fluid
     lines += ["", "Atoms # hybrid", ""]
     lines += [f"{i + 1} {t} {x:.7f} {y:.7f} {z:.7f} {r:.6f} 0.0 1.0 {s}"
               for i, (t, (x, y, z), r, s) in enumerate(zip(particles.atom_type, pos, rho,
@@ -97,26 +103,52 @@ def wall_sph_mass(particles: geo.Particles, p: SimulationParams) -> float:
 
 
 def pair_section(p: SimulationParams) -> list[str]:
-    """pair_style and pair_coeff lines of the fluid model (shared with dcmdt.verification)."""
+    """pair_style and pair_coeff lines of the fluid model (shared with dcmdt.verification).
+    With shear-thinning rheology every viscosity class is a fluid type; a pair of classes
+    interacts with the harmonic mean of their coefficients, and the wall's no-slip drag
+    follows the class's viscosity."""
     n = p.numerics
     fluid = p.fluid
     rc = n.wall_cutoff_m
+    classes = rheology.classes_for(p)
+    ftypes = classes.types if classes else (1,)
     styles = []
     if n.density == "summation":
         styles.append("sph/rhosum 1")
-    styles.append("sph/taitwater/morris" if n.viscosity == "morris" else "sph/taitwater")
-    styles += [f"soft {rc:.6e}", f"dpd/ext/tstat 0.0 0.0 {rc:.6e} {p.run.seed}"]
+    sph_style = "sph/taitwater/morris" if n.viscosity == "morris" else "sph/taitwater"
+    styles.append(sph_style)
+    # The no-slip drag reaches half a fluid spacing beyond the soft wall, with a flat weight
+    # (w = 1): the first fluid layer sits at the soft wall's cutoff, where a DPD weight
+    # (1 - r/rc)^ws vanishes (measured: a pipe with ws = 1 and the soft cutoff slips like a plug).
+    rd = n.wall_friction_cutoff_m
+    styles += [f"soft {rc:.6e}", f"dpd/ext/tstat 0.0 0.0 {rd:.6e} {p.run.seed}"]
     out = [f"pair_style hybrid/overlay {' '.join(styles)}"]
+    wall_types = (2, 3, 4)
     if n.density == "summation":
-        out.append(f"pair_coeff 1 1 sph/rhosum {n.h_density_m:.6e}")
-        for t in (2, 3, 4):
-            out.append(f"pair_coeff 1 {t} sph/rhosum {n.h_density_m:.6e}")
-    visc = n.morris_viscosity_pa_s if n.viscosity == "morris" else n.monaghan_alpha
-    out.append(f"pair_coeff 1 1 {styles[-3]} {fluid.rho0_kg_m3} {n.c0_m_s} {visc:.6e} {n.h_m:.6e}")
-    for t in (2, 3, 4):
-        out.append(f"pair_coeff 1 {t} soft {n.wall_soft_A_J:.6e} {rc:.6e}")
-        g = n.wall_friction_gamma_kg_s
-        out.append(f"pair_coeff 1 {t} dpd/ext/tstat {g:.6e} {g:.6e} 1.0 1.0 {rc:.6e}")
+        for a_, ta in enumerate(ftypes):
+            for tb in ftypes[a_:] + wall_types:
+                out.append(f"pair_coeff {min(ta, tb)} {max(ta, tb)} sph/rhosum {n.h_density_m:.6e}")
+    for a_, ta in enumerate(ftypes):
+        for b_ in range(a_, len(ftypes)):
+            tb = ftypes[b_]
+            if classes:
+                visc = classes.pair_morris(a_, b_)
+            else:
+                visc = n.morris_viscosity_pa_s if n.viscosity == "morris" else n.monaghan_alpha
+            out.append(f"pair_coeff {min(ta, tb)} {max(ta, tb)} {sph_style} {fluid.rho0_kg_m3} "
+                       f"{n.c0_m_s} {visc:.6e} {n.h_m:.6e}")
+    for a_, ta in enumerate(ftypes):
+        # the no-slip drag scales with the viscous coupling it continues into the wall: the
+        # Morris coefficient of the class (Monaghan: the fluid's viscosity, as in the paper)
+        if n.viscosity == "morris":
+            coeff = classes.morris_pa_s[a_] if classes else n.morris_viscosity_pa_s
+            g = n.wall_friction_gamma_kg_s * coeff / fluid.viscosity_pa_s
+        else:
+            g = n.wall_friction_gamma_kg_s
+        for t in wall_types:
+            out.append(f"pair_coeff {min(ta, t)} {max(ta, t)} soft {n.wall_soft_A_J:.6e} {rc:.6e}")
+            out.append(f"pair_coeff {min(ta, t)} {max(ta, t)} dpd/ext/tstat {g:.6e} {g:.6e} 0.0 0.0 "
+                       f"{rd:.6e}")
     out.append("pair_coeff 2*4 2*4 none")
     return out
 
@@ -141,6 +173,10 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
     # after read_restart, before `balance` migrates atoms: defined later, with 2 ranks, the
     # neutral positions were lost and reset to the deflected ones (measured: sag doubled).
     L += ["group mobile type 2 3", f"fix tether mobile spring/self {m.drive_stiffness_n_m:.6g}"]
+    classes = rheology.classes_for(p)
+    fluid_types = classes.types if classes else (geo.FLUID,)
+    if classes:   # the smoothed strain rate of each particle (dcmdt.rheology_driver)
+        L += ["fix rheo_strain all property/atom d_Dxx d_Dyy d_Dzz d_Dxy d_Dxz d_Dyz"]
     if start.endswith(".data"):
         L += [f"set type 1 mass {fluid_mass:.6e}",
               f"set type 2*4 mass {m.particle_mass_kg:.6e}"]
@@ -157,7 +193,7 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
     L += [f"neighbor {0.25 * n.h_m:.6e} bin",
           "neigh_modify every 1 delay 0 check yes exclude type 2 2 exclude type 2 3 "
           "exclude type 2 4 exclude type 3 3 exclude type 3 4 exclude type 4 4",
-          "group fluid type 1", "group passive type 3",
+          "group fluid type " + " ".join(str(t) for t in fluid_types), "group passive type 3",
           "group rigid type 4"]
     L += [f"group seg{k} molecule {k}" for k in range(1, g.segments + 1)]
     # MPI: split along the axis; the fluid fills only the compartment, so balance by cost
@@ -189,7 +225,8 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
           "fix drive driven addforce 0.0 v_fy_now v_fz_now"]
     L += [f"fix membrane_damping mobile viscous {C:.6g}",
           "fix integrate_fluid fluid sph", "fix integrate_membrane mobile nve",
-          f"fix gravity fluid gravity {p.fluid.gravity_m_s2} vector 0 0 -1"]
+          f"fix gravity fluid gravity {p.fluid.gravity_m_s2} vector "
+          + " ".join(f"{c:.9g}" for c in p.fluid.gravity_direction)]
     # Health: density extremes, fastest particle, fluid outside lumen and tank, occlusions.
     leak_r_compartment = R_p + abs(p.motility.relaxation_occlusion) * R + rc
     L += ["compute rho fluid sph/rho/atom",

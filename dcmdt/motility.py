@@ -43,52 +43,66 @@ class Schedule:
         return out
 
     def events(self, segment: int) -> dict[str, float]:
-        """Times at which the segment reaches its extreme relaxation and contraction."""
+        """The segment's local contraction episode: when it starts relaxing (`relax_start_s`),
+        is most relaxed (`relaxed_s`), starts contracting (`contract_start_s`), is most
+        contracted (`contracted_s`) and is back at (or past) its neutral lumen (`released_s`),
+        with the extreme occlusions."""
         knots = self.knots[segment]
         occ = [o for _, o in knots]
-        t_min = knots[int(np.argmin(occ))][0]
-        t_max = knots[int(np.argmax(occ))][0]
-        return {"relaxed_s": t_min, "contracted_s": t_max,
+        i_min, i_max = int(np.argmin(occ)), int(np.argmax(occ))
+        after = [t for t, o in knots[i_max + 1:] if o <= 1e-9]
+        return {"relax_start_s": knots[max(i_min - 1, 0)][0], "relaxed_s": knots[i_min][0],
+                "contract_start_s": knots[max(i_max - 1, 0)][0], "contracted_s": knots[i_max][0],
+                "released_s": after[0] if after else knots[-1][0],
                 "relaxation": min(occ), "contraction": max(occ)}
 
 
 def ppw_schedule(m: MotilityParams, g: GeometryParams, t0: float = 0.0) -> Schedule:
-    """Antegrade PPW from segment 1 to the last; segment k lags k-1 by L_segment / speed.
+    """Propagating wave, segment 1 to the last (antegrade) or back (retrograde); each segment
+    lags the previous one by L_segment / speed; `waves` repeats with `rest_s` between waves.
 
-    Segment k relaxes while segment k-1 contracts (the 2D paper's pocket table): with the
-    default phases, k relaxes during [t_k, t_k + Δ/2], holds, then contracts during
-    [t_k + Δ, t_k + 1.5Δ], exactly when k+1 relaxes.
+    Segment k relaxes while the segment before it contracts (the 2D paper's pocket table):
+    with the default phases, k relaxes during [t_k, t_k + Δ/2], holds, then contracts during
+    [t_k + Δ, t_k + 1.5Δ], exactly when the next one relaxes.
     """
     delay = g.segment_length_m / m.speed_m_s
-    knots = {}
-    for k in range(1, g.segments + 1):
-        t = t0 + m.start_s + (k - 1) * delay
-        pts = [(t, 0.0)]
-        for phase, occ in ((m.relax_phase, m.relaxation_occlusion),
-                           (m.relaxed_hold_phase, m.relaxation_occlusion),
-                           (m.contract_phase, m.contraction_occlusion),
-                           (m.contracted_hold_phase, m.contraction_occlusion),
-                           (m.slow_relax_phase, 0.0)):
-            if phase > 0:
-                t = t + phase * delay
-                pts.append((t, occ))
-        knots[k] = tuple(pts)
-    return Schedule(knots)
+    phases = (m.relax_phase, m.relaxed_hold_phase, m.contract_phase, m.contracted_hold_phase,
+              m.slow_relax_phase)
+    one_wave = (g.segments - 1) * delay + sum(phases) * delay
+    knots: dict[int, list[tuple[float, float]]] = {k: [] for k in range(1, g.segments + 1)}
+    for w in range(m.waves):
+        for k in range(1, g.segments + 1):
+            order = k - 1 if m.direction == "antegrade" else g.segments - k
+            t = t0 + m.start_s + w * (one_wave + m.rest_s) + order * delay
+            contraction = m.contraction_occlusion * (m.segment_factors[k - 1]
+                                                     if m.segment_factors else 1.0)
+            pts = [(t, 0.0)]
+            for phase, occ in zip(phases, (m.relaxation_occlusion, m.relaxation_occlusion,
+                                           contraction, contraction, 0.0)):
+                if phase > 0:
+                    t = t + phase * delay
+                    pts.append((t, occ))
+            knots[k] += pts if not knots[k] or knots[k][-1][0] < pts[0][0] else pts[1:]
+    return Schedule({k: tuple(v) for k, v in knots.items()})
 
 
-def table_schedule(path: str | Path, t0: float = 0.0) -> Schedule:
-    """Schedule from a CSV with columns time_s, segment, occlusion (e.g. a measured wall curve)."""
+def table_schedule(path: str | Path, t0: float = 0.0,
+                   segment_factors: tuple[float, ...] | None = None) -> Schedule:
+    """Schedule from a CSV with columns time_s, segment, occlusion (e.g. a measured wall curve);
+    contractions (occlusion > 0) of segment k are scaled by segment_factors[k-1]."""
     rows: dict[int, list[tuple[float, float]]] = {}
     with open(path, newline="") as fh:
         for row in csv.DictReader(fh):
-            rows.setdefault(int(row["segment"]), []).append(
-                (t0 + float(row["time_s"]), float(row["occlusion"])))
+            k, occ = int(row["segment"]), float(row["occlusion"])
+            if segment_factors and occ > 0:
+                occ *= segment_factors[k - 1]
+            rows.setdefault(k, []).append((t0 + float(row["time_s"]), occ))
     return Schedule({k: tuple(sorted(v)) for k, v in rows.items()})
 
 
 def schedule_for(m: MotilityParams, g: GeometryParams, t0: float = 0.0) -> Schedule:
     if m.pattern == "table":
-        return table_schedule(m.table_csv, t0)
+        return table_schedule(m.table_csv, t0 + m.start_s, m.segment_factors)
     return ppw_schedule(m, g, t0)
 
 

@@ -14,7 +14,7 @@ A run directory holds
 from __future__ import annotations
 
 import csv
-import numpy as np
+import dataclasses
 import json
 import math
 import os
@@ -26,7 +26,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
-from . import __version__, calibration, geometry as geo, lammps_env, lammps_input, motility
+import numpy as np
+
+from . import __version__, calibration, geometry as geo, lammps_env, lammps_input, motility, rheology
 from .config import ConfigError, SimulationParams, config_hash
 from .trajectory import read_dump
 
@@ -202,10 +204,12 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
     rd = RunDirectory(out)
     if prev and prev.get("viscosity_calibration"):   # resume with the run's own coefficient
         viscosity_record = prev["viscosity_calibration"]
-        p = calibration.with_model_viscosity(p, viscosity_record["eta_model_pa_s"])
+        p = calibration.with_model_viscosity(p, viscosity_record["eta_model_pa_s"],
+                                             viscosity_record.get("eta_effective_pa_s"))
     else:
         p, viscosity_record = calibration.calibrate(p)
-    particles = geo.build(p.geometry, p.numerics, p.fluid.volume_ml)
+    particles = geo.build(p.geometry, p.numerics, p.fluid.volume_ml,
+                          p.run.initial_jitter_over_spacing, p.run.seed, p.fluid.gravity_direction)
     plan = lammps_input.make_plan(p)
     schedule = motility.schedule_for(p.motility, p.geometry, t0=p.numerics.settle_s)
     prov = provenance(cfg)
@@ -242,8 +246,13 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
     progress.message(f"{'resuming at step ' + str(first_step) if first_step else 'starting'}: "
                      f"{particles.fluid_particles} fluid + {particles.count(2, 3, 4)} wall particles, "
                      f"dt {plan.dt_s:.3g} s, {plan.total_steps} steps, {ranks} MPI rank(s)")
+    classes = rheology.classes_for(p)
+    if classes:
+        _write_json(out / "rheology.json", {
+            "rheology": dataclasses.asdict(p.effects.rheology),
+            "classes": dataclasses.asdict(classes), "h_m": p.numerics.h_m, "dt_s": plan.dt_s})
     cmd = lammps_env.command("in.lmp", "log.lammps" if not first_step else f"log.{first_step}.lammps",
-                             ranks)
+                             ranks, "rheology.json" if classes else None)
     t0 = time.time()
     proc = subprocess.Popen(cmd, cwd=out, env=lammps_env.environment(), stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, bufsize=1,

@@ -68,10 +68,25 @@ def frames(run_dir: str | Path, wave_only: bool = True) -> Iterator[Frame]:
 
 def slice_mean_velocity(run_dir: str | Path, x_centre_m: float, thickness_m: float = 0.008
                         ) -> tuple[np.ndarray, np.ndarray]:
-    """Mean streamwise velocity of the fluid in a slice perpendicular to x, vs time (SPEC 3)."""
-    times, means = [], []
+    """Mean streamwise velocity of the fluid in a slice perpendicular to x (SPEC 3), averaged
+    over each output interval, at the intervals' mid-times.
+
+    Exact from positions alone: with s_i = clip(x_i - (x_c - d/2), 0, d) a particle's depth into
+    the slice of thickness d, ds_i/dt = u_i while it is inside and 0 outside, so
+    [sum s_i(t2) - sum s_i(t1)] / (t2 - t1) is the time average of the slice's summed velocity,
+    divided here by the mean particle count of the two frames. This is the phase-contrast MRI's
+    quantity (a time-averaged velocity over the fluid in the slice) and, unlike instantaneous
+    particle velocities, it carries none of the acoustic jitter of the SPH particles.
+    """
+    times, depth, count = [], [], []
+    lo = x_centre_m - thickness_m / 2
     for f in frames(run_dir):
-        inside = np.abs(f.position_m[:, 0] - x_centre_m) <= thickness_m / 2
+        d = f.position_m[:, 0] - lo
         times.append(f.time_s)
-        means.append(f.velocity_m_s[inside, 0].mean() if inside.any() else np.nan)
-    return np.asarray(times), np.asarray(means)
+        depth.append(np.clip(d, 0.0, thickness_m).sum())
+        count.append(((d >= 0) & (d <= thickness_m)).sum())
+    t, depth, count = np.asarray(times), np.asarray(depth), np.asarray(count, dtype=float)
+    mean_count = 0.5 * (count[1:] + count[:-1])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        u = np.where(mean_count > 0, np.diff(depth) / np.diff(t) / mean_count, np.nan)
+    return 0.5 * (t[1:] + t[:-1]), u

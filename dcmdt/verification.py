@@ -28,6 +28,8 @@ def kolmogorov_viscosity(p: SimulationParams, cells: int = 12, amplitude_m_s: fl
     average the amplitude 2 <u_x sin(k z)> over `average_decay_times` more, and return
     nu_eff = F / (k^2 u_amplitude). F is chosen for an amplitude of ~1 cm/s, the DCM's flow.
     """
+    import dataclasses
+    p = dataclasses.replace(p, effects=None)    # the Newtonian scheme (rheology classes off)
     s = p.numerics.fluid_spacing_m
     L = cells * s
     k = 2 * math.pi / L
@@ -78,3 +80,180 @@ def kolmogorov_viscosity(p: SimulationParams, cells: int = 12, amplitude_m_s: fl
             "amplitude_m_s": u_amp, "amplitude_expected_m_s": amplitude_m_s,
             "amplitude_std_m_s": float(amp[steady].std()),
             "simulated_s": float(step[-1] * p.numerics.dt_s)}
+
+
+def power_law_pipe_ratio(n: float) -> float:
+    """Mean over centreline velocity of a power-law fluid's steady pipe flow, (n+1)/(3n+1)."""
+    return (n + 1.0) / (3.0 * n + 1.0)
+
+
+def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings: int = 8,
+              relax_times: float = 6.0, average_s: float = 1.0, ranks: int = 1,
+              workdir: Path | None = None) -> dict:
+    """Steady body-force-driven flow in a straight pipe built like the twin's lumen: rings of
+    `particles_per_ring` wall particles at R + (rc - s/2), ring spacing r0, periodic along x,
+    the twin's fluid model (including shear-thinning classes when p.effects.rheology is on).
+
+    The body force f is set from the power law (or the Newtonian viscosity) so that the wall
+    shear rate is `wall_shear_rate_s` (tau_w = f R / 2). After `relax_times` slowest viscous
+    decay times (R^2 / (5.78 nu) at the wall's viscosity) the profile u_x(r) is averaged over
+    `average_s`. Returns the profile, the mean and centreline velocities and their ratio
+    (Newtonian 1/2; power law (n+1)/(3n+1)), and the apparent viscosity vs shear rate
+    eta(r) = tau(r) / |du/dr| with tau(r) = f r / 2 (an independent rheometer reading).
+    """
+    from . import rheology
+    g, nm, fl = p.geometry, p.numerics, p.fluid
+    R, r0, ppr, s = g.lumen_radius_m, g.ring_spacing_m, g.particles_per_ring, nm.fluid_spacing_m
+    rc = nm.wall_cutoff_m
+    Rp = R + max(rc - 0.5 * s, 0.0)
+    Lx = length_rings * r0
+    nx = max(1, round(Lx / s))
+    sx = Lx / nx
+    rheo = p.effects.rheology if p.effects is not None else None
+    if rheo is not None and rheo.shear_thinning:
+        eta_w = float(rheo.viscosity(wall_shear_rate_s))
+    else:
+        eta_w = fl.viscosity_pa_s
+    tau_w = eta_w * wall_shear_rate_s
+    f_vol = 2.0 * tau_w / R                      # body force per volume, N/m^3
+    accel = f_vol / fl.rho0_kg_m3
+    nu_w = eta_w / fl.rho0_kg_m3
+    t_relax = R * R / (5.78 * nu_w)
+    # fluid lattice inside R - 0.3 s; wall rings
+    m = int(math.ceil(R / s))
+    cs = (np.arange(-m, m + 1) + 0.5) * s
+    yy, zz = np.meshgrid(cs, cs, indexing="ij")
+    inside = np.hypot(yy, zz) <= R - 0.3 * s
+    yz = np.column_stack([yy[inside], zz[inside]])
+    fluid = np.column_stack([np.repeat((np.arange(nx) + 0.5) * sx, len(yz)),
+                             np.tile(yz[:, 0], nx), np.tile(yz[:, 1], nx)])
+    th = 2 * math.pi * np.arange(ppr) / ppr
+    wall = np.array([(i * r0, Rp * math.cos(a), Rp * math.sin(a))
+                     for i in range(length_rings) for a in th])
+    fluid_mass = fl.rho0_kg_m3 * s * s * sx
+    wall_mass = fl.rho0_kg_m3 * (2 * math.pi * Rp / ppr * r0) * rc   # = lammps_input.wall_sph_mass
+    classes = rheology.classes_for(p)
+    n_types = 4 + (classes.n - 1 if classes else 0)
+    half = Rp + rc + 0.01
+    data = ["pipe (SI units)", "", f"{len(fluid) + len(wall)} atoms", f"{n_types} atom types", "",
+            f"0 {Lx:.8g} xlo xhi", f"{-half:.6f} {half:.6f} ylo yhi",
+            f"{-half:.6f} {half:.6f} zlo zhi", "", "Masses", "", f"1 {fluid_mass:.8e}"]
+    data += [f"{t} {wall_mass:.8e}" for t in (2, 3, 4)]
+    data += [f"{t} {fluid_mass:.8e}" for t in (classes.types[1:] if classes else ())]
+    data += ["", "Atoms # sph", ""]
+    atoms = [(1, q) for q in fluid] + [(4, q) for q in wall]
+    data += [f"{i + 1} {t} {fl.rho0_kg_m3} 0.0 1.0 {q[0]:.8f} {q[1]:.8f} {q[2]:.8f}"
+             for i, (t, q) in enumerate(atoms)]
+    steps_relax = int(math.ceil(relax_times * t_relax / nm.dt_s))
+    out_every = max(1, int(round(0.05 / nm.dt_s)))
+    steps_avg = int(math.ceil(average_s / nm.dt_s / out_every)) * out_every
+    fluid_types = " ".join(str(t) for t in (classes.types if classes else (1,)))
+    lines = ["units si", "atom_style sph", "boundary p f f", "atom_modify map array",
+             "read_data pipe.data", "comm_modify vel yes"]
+    if classes:
+        lines.append("fix rheo_strain all property/atom d_Dxx d_Dyy d_Dzz d_Dxy d_Dxz d_Dyz")
+    lines += lammps_input.pair_section(p)
+    lines += [f"neighbor {0.25 * nm.h_m:.6e} bin", "neigh_modify exclude type 4 4",
+              f"group fluid type {fluid_types}", f"timestep {nm.dt_s:.10g}",
+              "fix integrate fluid sph", f"fix push fluid addforce v_fx 0.0 0.0",
+              "thermo_style custom step", f"thermo {out_every * 20}"]
+    lines.insert(lines.index("fix integrate fluid sph"), f"variable fx atom mass*{accel:.10g}")
+    lines += [f"run {steps_relax}",
+              f"dump prof fluid custom {out_every} profile.dump id type x y z vx",
+              f"dump_modify prof sort id", f"run {steps_avg}"]
+    with tempfile.TemporaryDirectory(dir=workdir) as tmp:
+        (Path(tmp) / "pipe.data").write_text("\n".join(data) + "\n")
+        (Path(tmp) / "in.pipe").write_text("\n".join(lines) + "\n")
+        spec = None
+        if classes:
+            import dataclasses
+            import json
+            spec = "rheology.json"
+            (Path(tmp) / spec).write_text(json.dumps({
+                "rheology": dataclasses.asdict(rheo), "classes": dataclasses.asdict(classes),
+                "h_m": nm.h_m, "dt_s": nm.dt_s}))
+        proc = subprocess.run(lammps_env.command("in.pipe", "none", ranks, spec), cwd=tmp,
+                              capture_output=True, text=True, env=lammps_env.environment(),
+                              timeout=3600)
+        dump = Path(tmp) / "profile.dump"
+        if proc.returncode != 0 or not dump.exists():
+            raise RuntimeError("pipe-flow run failed:\n" + proc.stdout[-2000:] + proc.stderr[-2000:])
+        r_all, u_all, t_all = [], [], []
+        for _, cols, d in _plain_dump(dump):
+            c = {k: i for i, k in enumerate(cols)}
+            r_all.append(np.hypot(d[:, c["y"]], d[:, c["z"]]))
+            u_all.append(d[:, c["vx"]])
+            t_all.append(d[:, c["type"]].astype(int))
+    r = np.concatenate(r_all)
+    u = np.concatenate(u_all)
+    # the viscosity the particles were given (their class), per radial bin
+    eta_of_type = ({t: e for t, e in zip(classes.types, classes.eta_pa_s)} if classes
+                   else {1: fl.viscosity_pa_s})
+    eta_given = np.vectorize(eta_of_type.get)(np.concatenate(t_all))
+    u_mean = float(u.mean())
+    # centreline velocity: the profile u_max (1 - (r/R)^q), q = (n+1)/n, fitted on r < R/2
+    n_ = rheo.n if (rheo is not None and rheo.model == "power_law") else 1.0
+    q = (n_ + 1.0) / n_
+    core = r < 0.5 * R
+    A = np.column_stack([np.ones(core.sum()), r[core] ** q])
+    coef, *_ = np.linalg.lstsq(A, u[core], rcond=None)
+    u_max = float(coef[0])
+    edges = np.linspace(0.0, R, 11)
+    mid = 0.5 * (edges[1:] + edges[:-1])
+    prof = np.array([u[(r >= a) & (r < b)].mean() if ((r >= a) & (r < b)).any() else np.nan
+                     for a, b in zip(edges[:-1], edges[1:])])
+    dudr = np.gradient(prof, mid)
+    tau = f_vol * mid / 2.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        eta_app = tau / np.abs(dudr)
+    eta_bins = [float(np.exp(np.log(eta_given[(r >= a) & (r < b)]).mean()))
+                if ((r >= a) & (r < b)).any() else float("nan")
+                for a, b in zip(edges[:-1], edges[1:])]
+    return {"flow": "pipe", "fluid": fl.name,
+            "rheology": rheo.model if rheo is not None else "newtonian",
+            "n": n_, "wall_shear_rate_target_s": wall_shear_rate_s,
+            "body_force_n_m3": f_vol, "relax_s": steps_relax * nm.dt_s, "average_s": average_s,
+            "u_mean_m_s": u_mean, "u_centre_m_s": u_max, "ratio": u_mean / u_max,
+            "ratio_expected": power_law_pipe_ratio(n_),
+            "profile_r_m": mid.tolist(), "profile_u_m_s": prof.tolist(),
+            "shear_rate_s": np.abs(dudr).tolist(), "apparent_viscosity_pa_s": eta_app.tolist(),
+            "assigned_viscosity_pa_s": eta_bins}
+
+
+def _plain_dump(path: Path):
+    """Frames of an uncompressed LAMMPS custom dump (step, columns, data)."""
+    with open(path) as fh:
+        while True:
+            line = fh.readline()
+            if not line:
+                return
+            if not line.startswith("ITEM: TIMESTEP"):
+                continue
+            step = int(fh.readline())
+            fh.readline()
+            count = int(fh.readline())
+            for _ in range(4):
+                fh.readline()
+            cols = fh.readline().split()[2:]
+            yield step, cols, np.loadtxt(fh, max_rows=count, ndmin=2)
+
+
+def pipe_params(fluid: str, spacing_m: float = 0.002, overrides: dict | None = None):
+    """Parameters of the pipe verification at a fluid spacing finer than the twin's: the wall
+    built by the twin's rules (rings spaced like the fluid, rc = 1.5 ring spacings, particles
+    per ring keeping the wall spacing), the Morris coefficient calibrated at that spacing
+    (Kolmogorov flow, cached)."""
+    from .calibration import calibrate
+    from .config import load_config, resolve
+    R = 0.020
+    rc = 1.5 * spacing_m
+    ppr = int(round(2 * math.pi * (R + rc - 0.5 * spacing_m) / spacing_m))
+    base = {"run": {"fluid": fluid},
+            "resolution": {"fluid_spacing_m": spacing_m},
+            "geometry": {"ring_spacing_m": spacing_m, "particles_per_ring": ppr,
+                         "fixed_row_indices": [0]},
+            "numerics": {"consistent": {"morris_viscosity_pa_s": None,
+                                        "morris_effective_pa_s": None}}}
+    from .config import _deep_merge
+    p = resolve(load_config("quick", _deep_merge(base, overrides or {})))
+    return calibrate(p)

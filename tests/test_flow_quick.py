@@ -1,8 +1,9 @@
 """Flow physics on the `quick` profile (SPEC 1.6; issue 2, items 3 and 5): three full waves.
 
 LOVIS/slow, HIVIS/slow and LOVIS/fast at fill 0.6, each run once (about 2-5 min on 2 cores).
-Slice means are smoothed over 3 frames (0.75 s), about the time a PC-MRI dynamic averages,
-so that single-frame particle noise (~2 mm/s) does not decide a peak.
+Slice means are interval-averaged from positions and smoothed over 1 s (`dcmdt.metrics`), so
+that particle noise does not decide a peak; the peaks are those of segment 6's local
+contraction episode (relaxation start to the return to its neutral lumen).
 """
 from __future__ import annotations
 
@@ -12,9 +13,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from dcmdt import trajectory
 from dcmdt.config import load_config, resolve
-from dcmdt.metrics import SMOOTHING_FRAMES
+from dcmdt.metrics import slice_velocity_peaks
 from dcmdt.motility import schedule_for
 
 from .conftest import simulate
@@ -36,41 +36,36 @@ def quick_runs(runs_dir):
     return out
 
 
+def _params(speed):
+    return resolve(load_config("quick", {"run": {"speed": speed}}))
+
+
 def _segment6(run_dir, speed):
-    p = resolve(load_config("quick", {"run": {"speed": speed}}))
-    sch = schedule_for(p.motility, p.geometry)
-    t, v = trajectory.slice_mean_velocity(run_dir, p.geometry.segment_centre_x_m(6))
-    v = np.convolve(v, np.ones(SMOOTHING_FRAMES) / SMOOTHING_FRAMES, mode="same")
-    ev = sch.events(6)
-    delay = p.geometry.segment_length_m / p.motility.speed_m_s
-    contraction_start = ev["contracted_s"] - p.motility.contract_phase * delay
-    before = (t >= contraction_start - delay) & (t < contraction_start)
-    during = (t >= contraction_start) & (t <= ev["contracted_s"] + 0.5)
-    return v[before], v[during]
-
-
-def backflow_peak(run_dir, speed):
-    return _segment6(run_dir, speed)[1].min()
+    return slice_velocity_peaks(run_dir, _params(speed), segments=(6,))
 
 
 def test_antegrade_before_and_backflow_during_contraction(quick_runs):
-    before, during = _segment6(quick_runs["LOVIS_slow"], "slow")
-    assert before.max() > 0.001              # antegrade (> 1 mm/s) before the contraction
-    assert -0.05 <= during.min() <= -0.002    # backflow peak between -5 and -0.2 cm/s
+    p = _params("slow")
+    ev = schedule_for(p.motility, p.geometry).events(6)
+    peaks = _segment6(quick_runs["LOVIS_slow"], "slow")
+    # antegrade (> 1 mm/s) while the segment relaxes, before its contraction starts
+    assert peaks["segment_6_peak_antegrade_cm_s"] > 0.1
+    assert peaks["segment_6_peak_antegrade_time_s"] < ev["contract_start_s"]
+    # reversed once it contracts: backflow peak between -5 and -0.2 cm/s (issue 2, item 5)
+    assert -5.0 <= peaks["segment_6_peak_backflow_cm_s"] <= -0.2
+    assert peaks["segment_6_peak_backflow_time_s"] > ev["contract_start_s"]
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "not reproduced: at segment 6 HIVIS backflow -0.49 cm/s vs LOVIS -0.44 (segment 2: -0.24 "
-    "vs -0.27). The wall-driven flow at Re ~ 1-4 is nearly independent of a Newtonian "
-    "viscosity; see docs/engine.md, 'Known limits'. Strict: a change that fixes it must say so."))
 def test_hivis_damps_backflow(quick_runs):
-    assert abs(backflow_peak(quick_runs["HIVIS_slow"], "slow")) < abs(
-        backflow_peak(quick_runs["LOVIS_slow"], "slow"))
+    hivis = _segment6(quick_runs["HIVIS_slow"], "slow")["segment_6_peak_backflow_cm_s"]
+    lovis = _segment6(quick_runs["LOVIS_slow"], "slow")["segment_6_peak_backflow_cm_s"]
+    assert abs(hivis) < abs(lovis)
 
 
 def test_fast_wave_stronger_backflow(quick_runs):
-    assert abs(backflow_peak(quick_runs["LOVIS_fast"], "fast")) > abs(
-        backflow_peak(quick_runs["LOVIS_slow"], "slow"))
+    fast = _segment6(quick_runs["LOVIS_fast"], "fast")["segment_6_peak_backflow_cm_s"]
+    slow = _segment6(quick_runs["LOVIS_slow"], "slow")["segment_6_peak_backflow_cm_s"]
+    assert abs(fast) > abs(slow)
 
 
 @pytest.mark.parametrize("name", ["LOVIS_slow", "LOVIS_fast"])
