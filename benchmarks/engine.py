@@ -10,6 +10,10 @@ not counted. Medians over `--repeat` runs. Extrapolations:
 
     python benchmarks/engine.py                   # all cases (~10 min on 2 cores)
     python benchmarks/engine.py --cases quick     # quick resolution only
+    python benchmarks/engine.py --cases rheology  # quick, 2 ranks: Newtonian vs power-law classes
+
+The rheology case compares whole-run wall time (LAMMPS set-ups and the Python strain-rate
+update between the sub-runs included), measured side by side in one invocation.
 """
 from __future__ import annotations
 
@@ -29,18 +33,19 @@ sys.path.insert(0, str(ROOT))
 
 
 
-def run_case(profile: str, numerics: str, ranks: int, wave_s: float, workdir: Path) -> dict:
+def run_case(profile: str, numerics: str, ranks: int, wave_s: float, workdir: Path,
+             extra: tuple[str, ...] = ()) -> dict:
     out = workdir / f"{profile}_{numerics}_{ranks}_{time.time_ns()}"
     cmd = [sys.executable, "-m", "dcmdt.cli", "simulate", "--quiet", "--profile", profile,
            "--numerics", numerics, "--speed", "slow", "--duration", str(wave_s),
            "--ranks", str(ranks), "--out", str(out),
            # a short settle: only the steady cost after it is measured
-           "--set", "numerics.settle_s=0.3"]
+           "--set", "numerics.settle_s=0.3", *extra]
     t0 = time.time()
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     wall_total = time.time() - t0
     meta = json.loads((out / "run.json").read_text()) if (out / "run.json").exists() else {}
-    result = {"profile": profile, "numerics": numerics, "ranks": ranks,
+    result = {"profile": profile, "numerics": numerics, "ranks": ranks, "extra": list(extra),
               "status": meta.get("status", f"error: {proc.stderr[-300:]}"),
               "wall_s_total": round(wall_total, 1)}
     if not meta:
@@ -68,7 +73,8 @@ def run_case(profile: str, numerics: str, ranks: int, wave_s: float, workdir: Pa
         core_minutes_per_simulated_minute=round(ranks * per_step / dt, 1),
         max_density_deviation=meta.get("max_density_deviation"),
         density_deviation_p999=meta.get("density_deviation_p999"),
-        settle_steps=settle_steps)
+        settle_steps=settle_steps,
+        run_wall_s_per_simulated_s=meta.get("wall_seconds_per_simulated_second"))
     if profile == "quick":
         result["quick_60s_slow_wall_s"] = round((60.0 + meta["parameters"]["numerics"]["settle_s"])
                                                 / dt * per_step, 1)
@@ -77,10 +83,13 @@ def run_case(profile: str, numerics: str, ranks: int, wave_s: float, workdir: Pa
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--cases", choices=("all", "quick", "paper"), default="all")
+    ap.add_argument("--cases", choices=("all", "quick", "paper", "rheology"), default="all")
     ap.add_argument("--wave", type=float, default=1.0, help="simulated seconds of wave per case")
     ap.add_argument("--repeat", type=int, default=1)
     args = ap.parse_args()
+    if args.cases == "rheology":
+        rheology_cost(args)
+        return
     profiles = ["quick", "paper"] if args.cases == "all" else [args.cases]
     results = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -109,6 +118,25 @@ def main() -> None:
                 by[("consistent", 1)]["ms_per_step"] / by[("consistent", 2)]["ms_per_step"], 2)
     print(json.dumps({"benchmark": "engine", "wave_s": args.wave, "cases": results,
                       "ratios": ratios}, indent=2))
+
+
+def rheology_cost(args) -> None:
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(args.repeat):
+            for extra in ((), ("--effect", "rheology=power_law")):
+                rows.append(run_case("quick", "consistent", 2, args.wave, Path(tmp), extra))
+                print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
+    med = {}
+    for label, extra in (("newtonian", []), ("power_law", ["--effect", "rheology=power_law"])):
+        vals = [r["run_wall_s_per_simulated_s"] for r in rows
+                if r["extra"] == extra and r["status"] == "complete"]
+        med[label] = statistics.median(vals) if vals else None
+    ratio = (round(med["power_law"] / med["newtonian"], 2)
+             if med["power_law"] and med["newtonian"] else None)
+    print(json.dumps({"benchmark": "engine_rheology", "wave_s": args.wave, "cases": rows,
+                      "median_run_wall_s_per_simulated_s": med,
+                      "power_law_over_newtonian": ratio}, indent=2))
 
 
 if __name__ == "__main__":

@@ -32,7 +32,7 @@ def _key(p: SimulationParams) -> str:
     n.pop("morris_viscosity_pa_s")
     n.pop("morris_from_config")
     n.pop("morris_effective_pa_s")
-    blob = json.dumps({"flow": "kolmogorov-v2", "numerics": n, "rho0": p.fluid.rho0_kg_m3,
+    blob = json.dumps({"flow": "kolmogorov-v3", "numerics": n, "rho0": p.fluid.rho0_kg_m3,
                        "eta": p.fluid.viscosity_pa_s}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 

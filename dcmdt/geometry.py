@@ -101,9 +101,8 @@ def _disk(radius: float, spacing: float, x: float, z_max: float = math.inf) -> n
     return pts
 
 
-def _fluid_lattice(R: float, spacing: float, x0: float, x1: float, inset: float = 0.3
-                   ) -> np.ndarray:
-    """Simple-cubic lattice points inside the lumen (radius R - inset * spacing), x0..x1."""
+def _fluid_lattice(R: float, spacing: float, x0: float, x1: float) -> np.ndarray:
+    """Simple-cubic lattice points inside the lumen, x0..x1."""
     nx = int(math.floor((x1 - x0) / spacing)) + 1
     xs = x0 + np.arange(nx) * spacing
     n = int(math.ceil(R / spacing))
@@ -111,7 +110,7 @@ def _fluid_lattice(R: float, spacing: float, x0: float, x1: float, inset: float 
     yy, zz = np.meshgrid(cs, cs, indexing="ij")
     # 0.3 s (not 0.5 s) from the wall: at coarse spacing the cubes inside R - s/2 cannot hold
     # the paper's 80 % volume; the settling phase relaxes the small initial wall overlap.
-    inside = np.sqrt(yy ** 2 + zz ** 2) <= R - inset * spacing + 1e-12
+    inside = np.sqrt(yy ** 2 + zz ** 2) <= R - 0.3 * spacing + 1e-12
     yz = np.column_stack([yy[inside], zz[inside]])
     return np.column_stack([np.repeat(xs, yz.shape[0]), np.tile(yz[:, 0], nx),
                             np.tile(yz[:, 1], nx)])
@@ -178,10 +177,6 @@ def build(geometry: GeometryParams, numerics: NumericsParams, fluid_volume_ml: f
     x1 = g.weir_x_m - offset - 0.5 * s
     lattice = _fluid_lattice(R, s, x0, x1)
     target = fluid_volume_ml * 1e-6 / s ** 3
-    if lattice.shape[0] < round(target):
-        # a (nearly) full lumen: start the outermost layer inside the wall's soft layer;
-        # the settling phase pushes it out (adaptive_tone, high fill at coarse spacing)
-        lattice = _fluid_lattice(R, s, x0, x1, inset=-0.3)
     z_sorted = np.sort(lattice[:, 2])
     n_target = int(round(target))
     if n_target > z_sorted.size:
@@ -213,18 +208,28 @@ def fluid_height(position: np.ndarray, gravity_direction: tuple[float, float, fl
     return -(gx * position[:, 0] + gy * position[:, 1] + gz * position[:, 2])
 
 
+def lattice_capacity(g: GeometryParams, spacing: float, cutoff_over_ring_spacing: float,
+                     radius_m: float | None = None) -> int:
+    """Fluid lattice sites of the compartment (the most particles `build` can place)."""
+    offset = max(cutoff_over_ring_spacing * g.ring_spacing_m - 0.5 * spacing, 0.0)
+    x0, x1 = offset + 0.5 * spacing, g.weir_x_m - offset - 0.5 * spacing
+    return _fluid_lattice(radius_m or g.lumen_radius_m, spacing, x0, x1).shape[0]
+
+
 def adaptive_lumen_radius(g: GeometryParams, spacing: float, fluid_volume_ml: float,
                           cutoff_over_ring_spacing: float) -> GeometryParams:
-    """`adaptive_tone`: the neutral lumen shrunk to the content volume, pi R^2 L = V over the
-    fluid's length L between the caecum cap's and the weir's boundaries (no air gap). The weir
-    keeps its absolute height (capped just below the new lumen top), so the hepatic flexure
-    still spills what the wave lifts above it."""
+    """`adaptive_tone`: the neutral lumen shrunk to the content volume: the smallest radius
+    (0.1 mm steps) whose fluid lattice holds the content, so the lattice is full and no air
+    gap remains. The weir keeps its absolute height (capped just below the new lumen top), so
+    the hepatic flexure still spills what the wave lifts above it."""
     import dataclasses
+    target = int(round(fluid_volume_ml * 1e-6 / spacing ** 3))
     offset = max(cutoff_over_ring_spacing * g.ring_spacing_m - 0.5 * spacing, 0.0)
-    length = g.weir_x_m - 2 * offset
-    R = math.sqrt(fluid_volume_ml * 1e-6 / (math.pi * length))
-    if R >= g.lumen_radius_m:
-        return g
+    R = math.sqrt(fluid_volume_ml * 1e-6 / (math.pi * (g.weir_x_m - 2 * offset)))
+    while lattice_capacity(g, spacing, cutoff_over_ring_spacing, R) < target:
+        R += 1e-4
+        if R >= g.lumen_radius_m:
+            return g
     weir = min(g.flexure_weir_top_over_R * g.lumen_radius_m / R, 0.999)
     return dataclasses.replace(g, lumen_radius_m=round(R, 6), flexure_weir_top_over_R=weir)
 

@@ -117,9 +117,10 @@ def pair_section(p: SimulationParams) -> list[str]:
         styles.append("sph/rhosum 1")
     sph_style = "sph/taitwater/morris" if n.viscosity == "morris" else "sph/taitwater"
     styles.append(sph_style)
-    # The no-slip drag reaches half a fluid spacing beyond the soft wall, with a flat weight
-    # (w = 1): the first fluid layer sits at the soft wall's cutoff, where a DPD weight
-    # (1 - r/rc)^ws vanishes (measured: a pipe with ws = 1 and the soft cutoff slips like a plug).
+    # The no-slip drag reaches a quarter fluid spacing beyond the soft wall
+    # (numerics.wall.friction_reach_over_spacing), with a flat weight (w = 1): the first fluid
+    # layer sits at the soft wall's cutoff, where a DPD weight (1 - r/rc)^ws vanishes
+    # (measured: a pipe with ws = 1 and the soft cutoff slid like a plug; docs/engine.md).
     rd = n.wall_friction_cutoff_m
     styles += [f"soft {rc:.6e}", f"dpd/ext/tstat 0.0 0.0 {rd:.6e} {p.run.seed}"]
     out = [f"pair_style hybrid/overlay {' '.join(styles)}"]

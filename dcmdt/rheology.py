@@ -89,6 +89,13 @@ def classes_for(p) -> ViscosityClasses | None:
                         update_every=every, smoothing_s=r.smoothing_s)
 
 
+def driver_spec(p, classes: ViscosityClasses, dt_s: float) -> dict:
+    """What `dcmdt.rheology_driver` reads (written as rheology.json beside the input)."""
+    import dataclasses
+    return {"rheology": dataclasses.asdict(p.effects.rheology),
+            "classes": dataclasses.asdict(classes), "h_m": p.numerics.h_m, "dt_s": dt_s}
+
+
 def lucy_gradient_factor(r: np.ndarray, h: float) -> np.ndarray:
     """dW/dr / r of the 3D Lucy kernel with support h (LAMMPS SPH)."""
     q = r / h

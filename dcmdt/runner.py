@@ -14,7 +14,6 @@ A run directory holds
 from __future__ import annotations
 
 import csv
-import dataclasses
 import json
 import math
 import os
@@ -234,6 +233,7 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
               "profile": p.run.profile, "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
               "resumed_from_step": first_step if first_step else None,
               "viscosity_calibration": viscosity_record,
+              "effects": p.effects.active() if p.effects is not None else [],
               "wall_seconds_previous": (prev or {}).get("wall_seconds", 0.0)}
     _write_json(rd.run_json, status)
 
@@ -248,9 +248,7 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
                      f"dt {plan.dt_s:.3g} s, {plan.total_steps} steps, {ranks} MPI rank(s)")
     classes = rheology.classes_for(p)
     if classes:
-        _write_json(out / "rheology.json", {
-            "rheology": dataclasses.asdict(p.effects.rheology),
-            "classes": dataclasses.asdict(classes), "h_m": p.numerics.h_m, "dt_s": plan.dt_s})
+        _write_json(out / "rheology.json", rheology.driver_spec(p, classes, plan.dt_s))
     cmd = lammps_env.command("in.lmp", "log.lammps" if not first_step else f"log.{first_step}.lammps",
                              ranks, "rheology.json" if classes else None)
     t0 = time.time()

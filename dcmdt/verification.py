@@ -19,7 +19,7 @@ from .config import SimulationParams
 
 
 def kolmogorov_viscosity(p: SimulationParams, cells: int = 12, amplitude_m_s: float = 0.01,
-                         spin_up_decay_times: float = 3.0, average_decay_times: float = 2.0,
+                         spin_up_decay_times: float = 3.0, average_decay_times: float = 6.0,
                          workdir: Path | None = None) -> dict:
     """Effective viscosity of the fluid model of `p` from a steady Kolmogorov flow.
 
@@ -27,6 +27,9 @@ def kolmogorov_viscosity(p: SimulationParams, cells: int = 12, amplitude_m_s: fl
     (Navier-Stokes, exact). We spin up for `spin_up_decay_times` viscous times 1 / (nu k^2),
     average the amplitude 2 <u_x sin(k z)> over `average_decay_times` more, and return
     nu_eff = F / (k^2 u_amplitude). F is chosen for an amplitude of ~1 cm/s, the DCM's flow.
+    The amplitude fluctuates by 12-18 % (particle noise): averaged over 2 decay times the
+    estimate scattered by +-6 % between runs that differ only in round-off (HIVIS 89 vs
+    94 mPa s); over 6 it is within 1 % of the longer average.
     """
     import dataclasses
     p = dataclasses.replace(p, effects=None)    # the Newtonian scheme (rheology classes off)
@@ -88,7 +91,7 @@ def power_law_pipe_ratio(n: float) -> float:
 
 
 def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings: int = 8,
-              relax_times: float = 6.0, average_s: float = 1.0, ranks: int = 1,
+              relax_times: float = 4.0, average_s: float = 1.0, ranks: int = 1,
               workdir: Path | None = None) -> dict:
     """Steady body-force-driven flow in a straight pipe built like the twin's lumen: rings of
     `particles_per_ring` wall particles at R + (rc - s/2), ring spacing r0, periodic along x,
@@ -158,6 +161,13 @@ def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings:
               "fix integrate fluid sph", f"fix push fluid addforce v_fx 0.0 0.0",
               "thermo_style custom step", f"thermo {out_every * 20}"]
     lines.insert(lines.index("fix integrate fluid sph"), f"variable fx atom mass*{accel:.10g}")
+    # start from the Poiseuille profile of the wall's viscosity: the transient that remains is
+    # the (small) difference to the scheme's own steady profile, which decays within
+    # `relax_times` slowest decay times
+    u_c0 = f_vol * R * R / (4.0 * eta_w)
+    lines.insert(lines.index("fix integrate fluid sph"),
+                 f"variable u0 atom {u_c0:.8g}*(1.0-(y*y+z*z)/{R * R:.8g})")
+    lines.insert(lines.index("fix integrate fluid sph"), "velocity fluid set v_u0 0.0 0.0")
     lines += [f"run {steps_relax}",
               f"dump prof fluid custom {out_every} profile.dump id type x y z vx",
               f"dump_modify prof sort id", f"run {steps_avg}"]
@@ -166,12 +176,9 @@ def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings:
         (Path(tmp) / "in.pipe").write_text("\n".join(lines) + "\n")
         spec = None
         if classes:
-            import dataclasses
             import json
             spec = "rheology.json"
-            (Path(tmp) / spec).write_text(json.dumps({
-                "rheology": dataclasses.asdict(rheo), "classes": dataclasses.asdict(classes),
-                "h_m": nm.h_m, "dt_s": nm.dt_s}))
+            (Path(tmp) / spec).write_text(json.dumps(rheology.driver_spec(p, classes, nm.dt_s)))
         proc = subprocess.run(lammps_env.command("in.pipe", "none", ranks, spec), cwd=tmp,
                               capture_output=True, text=True, env=lammps_env.environment(),
                               timeout=3600)

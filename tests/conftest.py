@@ -28,3 +28,11 @@ def simulate(out: Path, *args: str) -> dict:
 @pytest.fixture(scope="session")
 def runs_dir(tmp_path_factory) -> Path:
     return tmp_path_factory.mktemp("runs")
+
+
+@pytest.fixture(scope="session")
+def fast_run(runs_dir):
+    """The `test` profile, fast wave, 5 s: segment 1 relaxes and contracts (shared baseline)."""
+    out = runs_dir / "test_fast"
+    return out, simulate(out, "--profile", "test", "--speed", "fast", "--duration", "5",
+                         "--ranks", "2")

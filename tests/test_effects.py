@@ -159,10 +159,14 @@ def test_adaptive_tone_shrinks_the_lumen_to_the_content():
     p = params("adaptive_tone=true")
     g = p.geometry
     parts = geo.build(g, p.numerics, p.fluid.volume_ml)
-    length = g.weir_x_m - 2 * parts.wall_offset_m
-    assert math.pi * g.lumen_radius_m ** 2 * length * 1e6 == pytest.approx(p.fluid.volume_ml,
-                                                                            rel=1e-3)
-    assert parts.summary(g)["fill_cross_section_fraction"] == pytest.approx(1.0, abs=0.01)
+    cutoff = load_config("quick")["numerics"]["wall"]["cutoff_over_ring_spacing"]
+    capacity = geo.lattice_capacity(g, p.numerics.fluid_spacing_m, cutoff)
+    smaller = geo.lattice_capacity(g, p.numerics.fluid_spacing_m, cutoff, g.lumen_radius_m - 1e-4)
+    # the smallest lumen (0.1 mm steps) whose lattice holds the content (at 4 mm spacing the
+    # lattice grows by whole rings of sites: 90 % of it is filled at fill 0.6)
+    assert smaller < parts.fluid_particles <= capacity
+    assert parts.fluid_particles / capacity > 0.85
+    assert g.lumen_radius_m < 0.8 * params().geometry.lumen_radius_m
 
 
 def test_motility_patterns_are_data():

@@ -32,13 +32,6 @@ def slow_run(runs_dir):
     return out, simulate(out, "--profile", "test", "--speed", "slow", "--ranks", "2")
 
 
-@pytest.fixture(scope="session")
-def fast_run(runs_dir):
-    out = runs_dir / "test_fast"
-    return out, simulate(out, "--profile", "test", "--speed", "fast", "--duration", "5",
-                         "--ranks", "2")
-
-
 def test_health_and_provenance(slow_run):
     out, meta = slow_run
     assert meta["status"] == "complete"

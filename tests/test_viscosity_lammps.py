@@ -13,7 +13,7 @@ pytestmark = pytest.mark.lammps
 @pytest.mark.parametrize("fluid, tolerance", [
     ("HIVIS", 0.10),
     # LOVIS at 4 mm spacing cannot reach 10 %: its effective viscosity has a minimum of
-    # ~29 mPa s (+13 %) where the particle noise the Morris term no longer damps starts to
+    # ~29 mPa s (+12 %) where the particle noise the Morris term no longer damps starts to
     # dissipate more (docs/engine.md). The 10 % is not met here; this guards the 15 %.
     ("LOVIS", 0.15),
 ])

@@ -7,9 +7,10 @@ run:
 numerics:
   consistent:
     # measured by `python benchmarks/calibrate_viscosity.py --profile quick` (4 mm spacing,
-    # c0 = 5 m/s): LOVIS 0.013 -> 29.4 mPa s (+13 %, the minimum reachable: below it particle
-    # noise dissipates more); HIVIS 0.0595 -> 89.3 mPa s (+5 %). See docs/engine.md.
+    # c0 = 5 m/s; Kolmogorov flow averaged over 6 decay times): LOVIS 0.013 -> 29.1 mPa s
+    # (+12 %, the minimum reachable: below it particle noise dissipates more); HIVIS
+    # 0.0595 -> 84.9 mPa s (-0.1 %). See docs/engine.md.
     morris_viscosity_pa_s: {LOVIS: 0.013, HIVIS: 0.0595}
     # the effective viscosities those coefficients give (the same measurement): the scheme's
     # numerical viscosity is their difference (used by the shear-thinning rheology classes)
-    morris_effective_pa_s: {LOVIS: 0.0294, HIVIS: 0.0893}
+    morris_effective_pa_s: {LOVIS: 0.0291, HIVIS: 0.0849}
