@@ -245,11 +245,18 @@ def _plain_dump(path: Path):
             yield step, cols, np.loadtxt(fh, max_rows=count, ndmin=2)
 
 
+# Morris coefficients at 2 mm spacing, measured once by `dcmdt.calibration` (Kolmogorov flow):
+# LOVIS 14.8 -> 26.0 mPa s, HIVIS 50.2 -> 80.6 mPa s. Pinned like the profiles' tables: the
+# calibration at 2 mm scatters (a second one gave HIVIS 65.9 -> 88.2), docs/extensions.md.
+PIPE_MORRIS_2MM = {"LOVIS": 0.01483, "HIVIS": 0.05019}
+PIPE_EFFECTIVE_2MM = {"LOVIS": 0.02597, "HIVIS": 0.08062}
+
+
 def pipe_params(fluid: str, spacing_m: float = 0.002, overrides: dict | None = None):
     """Parameters of the pipe verification at a fluid spacing finer than the twin's: the wall
     built by the twin's rules (rings spaced like the fluid, rc = 1.5 ring spacings, particles
-    per ring keeping the wall spacing), the Morris coefficient calibrated at that spacing
-    (Kolmogorov flow, cached)."""
+    per ring keeping the wall spacing); the Morris coefficient pinned at 2 mm
+    (PIPE_MORRIS_2MM), calibrated (Kolmogorov flow, cached) at any other spacing."""
     from .calibration import calibrate
     from .config import load_config, resolve
     R = 0.020
@@ -259,8 +266,10 @@ def pipe_params(fluid: str, spacing_m: float = 0.002, overrides: dict | None = N
             "resolution": {"fluid_spacing_m": spacing_m},
             "geometry": {"ring_spacing_m": spacing_m, "particles_per_ring": ppr,
                          "fixed_row_indices": [0]},
-            "numerics": {"consistent": {"morris_viscosity_pa_s": None,
-                                        "morris_effective_pa_s": None}}}
+            "numerics": {"consistent": (
+                {"morris_viscosity_pa_s": PIPE_MORRIS_2MM, "morris_effective_pa_s": PIPE_EFFECTIVE_2MM}
+                if math.isclose(spacing_m, 0.002) else
+                {"morris_viscosity_pa_s": None, "morris_effective_pa_s": None})}}
     from .config import _deep_merge
     p = resolve(load_config("quick", _deep_merge(base, overrides or {})))
     return calibrate(p)

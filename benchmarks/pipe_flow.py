@@ -1,0 +1,42 @@
+"""Steady pipe flow built by the twin's wall rules (dcmdt.verification.pipe_flow): ū/u_max, the
+profile and the apparent viscosity, at the twin's resolution or the 2 mm verification one.
+Prints JSON.
+
+    python benchmarks/pipe_flow.py --fluid LOVIS                       # quick profile, 4 mm
+    python benchmarks/pipe_flow.py --fluid HIVIS --spacing 0.002 --rheology power_law
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from dcmdt.config import load_config, resolve  # noqa: E402
+from dcmdt.effects import effect_override  # noqa: E402
+from dcmdt.verification import pipe_flow, pipe_params  # noqa: E402
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--fluid", default="LOVIS", choices=("LOVIS", "HIVIS"))
+    ap.add_argument("--rheology", default="newtonian", choices=("newtonian", "power_law", "cross"))
+    ap.add_argument("--spacing", type=float, default=None,
+                    help="fluid spacing in m (default: the quick profile's 4 mm)")
+    ap.add_argument("--relax-times", type=float, default=6.0)
+    ap.add_argument("--ranks", type=int, default=2)
+    args = ap.parse_args()
+    effects = effect_override(f"rheology={args.rheology}")
+    if args.spacing is None:
+        p = resolve(load_config("quick", {"run": {"fluid": args.fluid}, **effects}))
+    else:
+        p, _ = pipe_params(args.fluid, args.spacing, effects)
+    r = pipe_flow(p, relax_times=args.relax_times, ranks=args.ranks)
+    print(json.dumps({"benchmark": "pipe_flow", "spacing_m": p.numerics.fluid_spacing_m, **r},
+                     indent=2))
+
+
+if __name__ == "__main__":
+    main()
