@@ -299,8 +299,8 @@ def resolve(cfg: Mapping) -> SimulationParams:
     start = m["start_s"] + eff.timing_offset_s
     if start < 0:
         raise ConfigError(f"config key 'effects.timing_offset_s' has value {eff.timing_offset_s!r}; "
-                          f"allowed: >= -motility.start_s ({-m['start_s']}) (the wave cannot "
-                          "start before the settling phase ends; raise motility.start_s)")
+                          f"allowed: >= {-m['start_s']:g} s, minus motility.start_s (the wave "
+                          "cannot start before the settling phase ends; raise motility.start_s)")
     # contraction amplitude factor per segment: occlusion_scale x segment irregularity
     factors = tuple(round(eff.occlusion_scale * x, 9) for x in eff.segment_factors)
     peak = m["contraction_occlusion"] * max(factors)

@@ -219,8 +219,8 @@ def lattice_capacity(g: GeometryParams, spacing: float, cutoff_over_ring_spacing
 def adaptive_lumen_radius(g: GeometryParams, spacing: float, fluid_volume_ml: float,
                           cutoff_over_ring_spacing: float) -> GeometryParams:
     """`adaptive_tone`: the neutral lumen shrunk to the content volume: the smallest radius
-    (0.1 mm steps) whose fluid lattice holds the content, so the lattice is full and no air
-    gap remains. The weir keeps its absolute height (capped just below the new lumen top), so
+    (0.1 mm steps) whose fluid lattice holds the content. Meant to leave no air gap; the
+    settled SPH fluid compacts and still leaves one (docs/extensions.md). The weir keeps its absolute height (capped just below the new lumen top), so
     the hepatic flexure still spills what the wave lifts above it."""
     import dataclasses
     target = int(round(fluid_volume_ml * 1e-6 / spacing ** 3))

@@ -11,6 +11,6 @@ numerics:
     # (+12 %, the minimum reachable: below it particle noise dissipates more); HIVIS
     # 0.0595 -> 84.9 mPa s (-0.1 %). See docs/engine.md.
     morris_viscosity_pa_s: {LOVIS: 0.013, HIVIS: 0.0595}
-    # the effective viscosities those coefficients give (the same measurement): the scheme's
-    # numerical viscosity is their difference (used by the shear-thinning rheology classes)
+    # the effective viscosities those coefficients give (the same measurement; recorded in
+    # run.json's viscosity_calibration)
     morris_effective_pa_s: {LOVIS: 0.0291, HIVIS: 0.0849}
