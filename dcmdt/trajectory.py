@@ -25,7 +25,9 @@ class Frame:
 
 
 def read_dump(path: Path) -> Iterator[tuple[int, list[str], np.ndarray]]:
-    with gzip.open(path, "rt") as fh:
+    """Frames (step, columns, data) of a LAMMPS custom dump, gzipped or plain."""
+    opener = gzip.open if str(path).endswith(".gz") else open
+    with opener(path, "rt") as fh:
         while True:
             line = fh.readline()
             if not line:

@@ -16,6 +16,7 @@ import numpy as np
 
 from . import lammps_env, lammps_input
 from .config import SimulationParams
+from .trajectory import read_dump
 
 
 def kolmogorov_viscosity(p: SimulationParams, cells: int = 12, amplitude_m_s: float = 0.01,
@@ -186,7 +187,7 @@ def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings:
         if proc.returncode != 0 or not dump.exists():
             raise RuntimeError("pipe-flow run failed:\n" + proc.stdout[-2000:] + proc.stderr[-2000:])
         r_all, u_all, t_all = [], [], []
-        for _, cols, d in _plain_dump(dump):
+        for _, cols, d in read_dump(dump):
             c = {k: i for i, k in enumerate(cols)}
             r_all.append(np.hypot(d[:, c["y"]], d[:, c["z"]]))
             u_all.append(d[:, c["vx"]])
@@ -225,24 +226,6 @@ def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings:
             "profile_r_m": mid.tolist(), "profile_u_m_s": prof.tolist(),
             "shear_rate_s": np.abs(dudr).tolist(), "apparent_viscosity_pa_s": eta_app.tolist(),
             "assigned_viscosity_pa_s": eta_bins}
-
-
-def _plain_dump(path: Path):
-    """Frames of an uncompressed LAMMPS custom dump (step, columns, data)."""
-    with open(path) as fh:
-        while True:
-            line = fh.readline()
-            if not line:
-                return
-            if not line.startswith("ITEM: TIMESTEP"):
-                continue
-            step = int(fh.readline())
-            fh.readline()
-            count = int(fh.readline())
-            for _ in range(4):
-                fh.readline()
-            cols = fh.readline().split()[2:]
-            yield step, cols, np.loadtxt(fh, max_rows=count, ndmin=2)
 
 
 # Morris coefficients at 2 mm spacing, measured once by `dcmdt.calibration` (Kolmogorov flow):
