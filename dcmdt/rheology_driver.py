@@ -33,7 +33,6 @@ class Updater:
         self.class_types = np.asarray(self.classes.types)
         self.h = spec["h_m"]
         self.dt = spec["dt_s"]
-        self.fluid_types = set(int(t) for t in self.class_types)
         self.last_step = None
 
     def __call__(self) -> None:
