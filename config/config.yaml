@@ -65,6 +65,9 @@ numerics:
     morris_effective_pa_s: null      # what the calibrated coefficients give (profiles)
     hydrostatic_initial_density: false
     density_bound: 0.05              # health stop beyond this density deviation
+    core_range_over_spacing: 0.0     # fluid-fluid core repulsion below this distance (0 = off;
+                                     # measured in docs/engine.md section 7: it removes
+                                     # coincident particles, not the clustering)
   paper:
     c0_m_s: 0.1
     density: summation               # sph/rhosum with h_density
@@ -74,6 +77,7 @@ numerics:
     dt_s: 5.0e-4
     hydrostatic_initial_density: false
     density_bound: 3.0               # c0 = 0.1 m/s compresses the fluid ~2x: reported, not hidden
+    core_range_over_spacing: 0.0     # the paper's scheme has none
   wall:
     cutoff_over_ring_spacing: 1.5    # soft repulsion range; blocks the 5 x 6.3 mm membrane gaps
     force_safety: 4.0                # peak wall force / (rho g 2R spacing^2)

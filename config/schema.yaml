@@ -35,6 +35,7 @@ definitions:
           - {type: "null"}
           - {$ref: "#/definitions/per_fluid"}
       density_bound: {type: number, exclusiveMinimum: 0}
+      core_range_over_spacing: {type: number, minimum: 0, maximum: 0.9}
 properties:
   geometry:
     type: object

@@ -214,6 +214,8 @@ class NumericsParams:
     wall_soft_A_J: float        # soft wall E = A[1 + cos(pi r / rc)]
     wall_friction_gamma_kg_s: float
     wall_friction_cutoff_m: float   # reach of the no-slip drag (beyond the soft wall)
+    core_range_m: float         # fluid-fluid core repulsion E = k (r_c - r)^2 below r_c (0: off)
+    core_k_n_m: float
     settle_s: float
     settle_damping_per_s: float
     morris_effective_pa_s: float | None = None   # what the coefficient gives (measured)
@@ -339,6 +341,13 @@ def resolve(cfg: Mapping) -> SimulationParams:
     # (for the fluid viscosity; lammps_input scales it to the Morris coefficient in use),
     # ~ eta * spacing (force per relative velocity across one spacing).
     gamma = wall["friction_over_viscosity"] * fluid.viscosity_pa_s * spacing * 10.0
+    # Fluid-fluid core repulsion (anti-clumping): Lucy's kernel gradient vanishes at r -> 0, so
+    # nothing keeps two fluid particles apart once they are pressed together (into the soft
+    # wall's pockets between membrane particles, measured: docs/engine.md). A harmonic core
+    # E = k (r_c - r)^2 for r < r_c, with the soft wall's peak force pi A / rc at r = 0; pairs
+    # at the fluid's own spacing never feel it.
+    core_rc = nset.get("core_range_over_spacing", 0.0) * spacing
+    core_k = (math.pi * soft_A / rc) / (2.0 * core_rc) if core_rc > 0 else 0.0
     numerics = NumericsParams(
         name=run_cfg["numerics"], c0_m_s=nset["c0_m_s"], density=nset["density"],
         viscosity=nset["viscosity"], fluid_spacing_m=spacing, h_m=h,
@@ -350,7 +359,8 @@ def resolve(cfg: Mapping) -> SimulationParams:
         hydrostatic_initial_density=nset["hydrostatic_initial_density"],
         density_bound=nset["density_bound"], wall_cutoff_m=rc, wall_soft_A_J=soft_A,
         wall_friction_gamma_kg_s=gamma,
-        wall_friction_cutoff_m=rc + wall["friction_reach_over_spacing"] * spacing, settle_s=cfg["numerics"]["settle_s"],
+        wall_friction_cutoff_m=rc + wall["friction_reach_over_spacing"] * spacing,
+        core_range_m=core_rc, core_k_n_m=core_k, settle_s=cfg["numerics"]["settle_s"],
         settle_damping_per_s=cfg["numerics"]["settle_damping_kg_s_per_kg"])
     duration = run_cfg["duration_s"]
     if duration == "auto":

@@ -123,6 +123,8 @@ def pair_section(p: SimulationParams) -> list[str]:
     # (measured: a pipe with ws = 1 and the soft cutoff slid like a plug; docs/engine.md).
     rd = n.wall_friction_cutoff_m
     styles += [f"soft {rc:.6e}", f"dpd/ext/tstat 0.0 0.0 {rd:.6e} {p.run.seed}"]
+    if n.core_range_m > 0:
+        styles.append("harmonic/cut")
     out = [f"pair_style hybrid/overlay {' '.join(styles)}"]
     wall_types = (2, 3, 4)
     if n.density == "summation":
@@ -150,6 +152,11 @@ def pair_section(p: SimulationParams) -> list[str]:
             out.append(f"pair_coeff {min(ta, t)} {max(ta, t)} soft {n.wall_soft_A_J:.6e} {rc:.6e}")
             out.append(f"pair_coeff {min(ta, t)} {max(ta, t)} dpd/ext/tstat {g:.6e} {g:.6e} 0.0 0.0 "
                        f"{rd:.6e}")
+    if n.core_range_m > 0:     # anti-clumping core between fluid particles (config.py)
+        for a_, ta in enumerate(ftypes):
+            for tb in ftypes[a_:]:
+                out.append(f"pair_coeff {min(ta, tb)} {max(ta, tb)} harmonic/cut "
+                           f"{n.core_k_n_m:.6e} {n.core_range_m:.6e}")
     out.append("pair_coeff 2*4 2*4 none")
     return out
 

@@ -324,7 +324,8 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
         log.close()
         raise SimulationUnstable(failure)
     write_wall_displacement(out, p)
-    status.update(density_deviation_percentiles(out, p.fluid.rho0_kg_m3, plan.settle_steps))
+    status.update(frame_statistics(out, p.fluid.rho0_kg_m3, plan.settle_steps,
+                                   p.numerics.fluid_spacing_m))
     status["status"] = "complete"
     _write_json(rd.run_json, status)
     progress.message(f"complete: {plan.total_steps} steps in {wall:.1f} s wall; "
@@ -361,15 +362,26 @@ def write_wall_displacement(out: Path, p: SimulationParams) -> None:
                 w.writerow([f"{t:.5f}", k, rec[f"occlusion_{k}"]])
 
 
-def density_deviation_percentiles(out: Path, rho0: float, settle_steps: int) -> dict:
-    """|rho/rho0 - 1| over every fluid particle of every frame after settling: p99, p99.9."""
-    devs = []
+def frame_statistics(out: Path, rho0: float, settle_steps: int, spacing_m: float) -> dict:
+    """Over every fluid particle of every frame after settling: |rho/rho0 - 1| (p99, p99.9);
+    and the particles' clustering: the fraction with a neighbour closer than half the fluid
+    spacing and the median nearest-neighbour distance / spacing (an SPH fluid spreads to about
+    one spacing; Lucy's kernel lets particles pair and clump: docs/engine.md, section 7)."""
+    from scipy.spatial import cKDTree
+    devs, close, nearest = [], [], []
     for path in sorted((out / "frames").glob("fluid_c*.lammpstrj.gz")):
         for step, cols, data in read_dump(path):
-            if step > settle_steps and data.size:
-                devs.append(abs(data[:, cols.index("c_rho")] / rho0 - 1.0))
+            if step <= settle_steps or data.shape[0] < 2:
+                continue
+            devs.append(abs(data[:, cols.index("c_rho")] / rho0 - 1.0))
+            xyz = data[:, [cols.index("x"), cols.index("y"), cols.index("z")]]
+            d = cKDTree(xyz).query(xyz, k=2)[0][:, 1] / spacing_m
+            close.append(float(np.mean(d < 0.5)))
+            nearest.append(float(np.median(d)))
     if not devs:
         return {}
     allv = np.concatenate(devs)
     return {"density_deviation_p99": round(float(np.percentile(allv, 99)), 5),
-            "density_deviation_p999": round(float(np.percentile(allv, 99.9)), 5)}
+            "density_deviation_p999": round(float(np.percentile(allv, 99.9)), 5),
+            "clustered_particle_fraction": round(float(np.mean(close)), 4),
+            "median_nearest_neighbour_over_spacing": round(float(np.median(nearest)), 3)}
