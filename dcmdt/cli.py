@@ -119,12 +119,37 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--motility", default=None, metavar="NAME",
                    help="a motility pattern of config/motility/ (retrograde, repeated, haps)")
     s.add_argument("--quiet", action="store_true")
+
+    o = sub.add_parser("observe", help="a run seen by the synthetic PC-MRI scanner, written as "
+                                       "a measured data set")
+    o.add_argument("--run", required=True, type=Path, help="a complete run directory")
+    o.add_argument("--out", required=True, type=Path, help="the data set directory to write")
+    o.add_argument("--seed", type=int, default=None, help="noise seed (default: the run's seed)")
+    o.add_argument("--no-noise", action="store_true", help="noise-free (the twin degraded to "
+                                                           "scanner resolution)")
+    o.add_argument("--background-offset", type=float, default=0.0, metavar="CM_S",
+                   help="background phase offset in cm/s (default 0)")
+    o.add_argument("--dynamics", type=_ranks, default=None, help="number of 2 s dynamics "
+                                                                 "(default 30)")
+
+    mt = sub.add_parser("metrics", help="flow metrics (SPEC 3) of a run or a measured data set")
+    src = mt.add_mutually_exclusive_group(required=True)
+    src.add_argument("--run", type=Path, help="a complete run directory: twin resolution and "
+                                              "the twin degraded to the scanner's")
+    src.add_argument("--measured", type=Path, help="a measured data set directory")
+    mt.add_argument("--out", required=True, type=Path)
+    mt.add_argument("--shear-convention", choices=("central", "paper"), default="central",
+                    help="central: dv = (v[i+1] - v[i-1]) / 2L (correct, default); paper: / L "
+                         "(the paper's eqs. 16-17)")
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
+        if args.command in ("observe", "metrics"):
+            from .analysis import run_command
+            return run_command(args)
         if args.command == "geometry":
             overrides = {"run": {"fill": args.fill}}
             for item in args.effect:

@@ -89,10 +89,13 @@ def _git_commit() -> str:
         return "unknown"
 
 
+def code_provenance() -> dict:
+    return {"dcmdt_version": __version__, "code_version": _git_commit(),
+            "lammps_version": lammps_env.lammps_version(), "python": sys.version.split()[0]}
+
+
 def provenance(cfg: dict) -> dict:
-    return {"config_hash": config_hash(cfg), "dcmdt_version": __version__,
-            "code_version": _git_commit(), "lammps_version": lammps_env.lammps_version(),
-            "python": sys.version.split()[0]}
+    return {"config_hash": config_hash(cfg), **code_provenance()}
 
 
 def _write_json(path: Path, data: dict) -> None:

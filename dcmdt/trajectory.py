@@ -87,8 +87,28 @@ def slice_mean_velocity(run_dir: str | Path, x_centre_m: float, thickness_m: flo
         times.append(f.time_s)
         depth.append(np.clip(d, 0.0, thickness_m).sum())
         count.append(((d >= 0) & (d <= thickness_m)).sum())
-    t, depth, count = np.asarray(times), np.asarray(depth), np.asarray(count, dtype=float)
+    t = np.asarray(times)
+    u = interval_mean_velocity(t, np.asarray(depth), np.asarray(count, dtype=float))
+    return 0.5 * (t[1:] + t[:-1]), u
+
+
+def interval_mean_velocity(t: np.ndarray, depth: np.ndarray, count: np.ndarray) -> np.ndarray:
+    """Slice-mean velocity over each frame interval from the summed depths of the particles
+    into the slice and the particle counts at the frames (`slice_mean_velocity`)."""
     mean_count = 0.5 * (count[1:] + count[:-1])
     with np.errstate(invalid="ignore", divide="ignore"):
-        u = np.where(mean_count > 0, np.diff(depth) / np.diff(t) / mean_count, np.nan)
-    return 0.5 * (t[1:] + t[:-1]), u
+        return np.where(mean_count > 0, np.diff(depth) / np.diff(t) / mean_count, np.nan)
+
+
+def run_config(run_dir: str | Path) -> dict:
+    """The config a run recorded (config.json), over the current defaults of its profile (a
+    run made before a key existed ran with that key's neutral default)."""
+    from .config import load_config
+    cfg = json.loads((Path(run_dir) / "config.json").read_text())["config"]
+    return load_config(cfg.get("profile", "quick"), cfg)
+
+
+def run_params(run_dir: str | Path):
+    """The resolved parameters of a run (`run_config`)."""
+    from .config import resolve
+    return resolve(run_config(run_dir))
