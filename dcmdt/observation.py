@@ -1,12 +1,15 @@
 """The synthetic PC-MRI scanner (SPEC 2): particles -> what the DCM's protocol records.
 
 Forward model, per slice (perpendicular to x at a segment centre):
-1. Partial-volume weighting. Each fluid particle stands for a cube of side s (the fluid
-   spacing) around its centre; its weight in a voxel is the overlap volume of that cube with
-   the voxel (1.1 x 1.1 mm in-plane) times the slab of the slice (ideal rectangular slice
-   profile, 8 mm). Separable in x, y, z, so exact and cheap.
-2. Phase averaging. The voxel's complex signal is sum w exp(i pi v / VENC) (v the particle's
-   through-plane velocity); its magnitude over the voxel volume is the fluid fraction.
+1. Partial-volume weighting over the voxel (1.1 x 1.1 mm in-plane) and the slab of the slice
+   (ideal rectangular slice profile, 8 mm): a particle's weight in a voxel is the part of its
+   volume there (its kernel's share, or the overlap of its cube).
+2. Phase averaging. The voxel's complex signal is sum w exp(i pi v / VENC) over the fluid it
+   holds; its magnitude over the voxel volume is the fluid fraction. For the twin's particles
+   the footprint is their SPH kernel (Lucy, support h, integrated over the slab) and v is the
+   SPH interpolant at the voxel (the twin's continuous field, smooth on the scale h); for
+   sample particles of an analytic field (`analytic_frames`) the footprint is a cube and v is
+   each particle's own velocity.
 3. Temporal averaging. Each dynamic integrates the complex signal over its 2 s window
    (trapezoidal rule over the twin's frames; frames on a window edge count half in each).
 4. Background phase (optional): a constant offset and in-plane gradients, in cm/s.
@@ -22,6 +25,7 @@ row i -> z = (c - i) dx (row 0 at the top), c = (matrix - 1) / 2, the tube axis 
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import asdict, dataclass, field, replace
 from typing import Iterable, Iterator
@@ -108,6 +112,27 @@ def _axis_overlap(c: np.ndarray, half: float, edges_lo: float, delta: float, n: 
     return np.clip(idx, 0, n - 1), length
 
 
+@functools.lru_cache(maxsize=8)
+def _slab_kernel_table(h: float, d: float, n: int = 160):
+    """F(|xi|, rho) = integral over the slab |x| <= d/2 of the Lucy kernel W(sqrt((x - xi)^2 +
+    rho^2), h) dx (1/m^2), tabulated and interpolated bilinearly."""
+    from scipy.interpolate import RegularGridInterpolator
+    xi = np.linspace(0.0, d / 2 + h, n)
+    rho = np.linspace(0.0, h, n)
+    x = np.linspace(-d / 2, d / 2, 801)
+    F = np.empty((n, n))
+    for a, c in enumerate(xi):      # one row at a time: bounded memory
+        q = np.clip(np.sqrt((x[None, :] - c) ** 2 + rho[:, None] ** 2) / h, 0.0, 1.0)
+        W = 105.0 / (16.0 * math.pi * h ** 3) * (1 + 3 * q) * (1 - q) ** 3
+        F[a] = np.trapezoid(W, x, axis=1)
+    interp = RegularGridInterpolator((xi, rho), F, bounds_error=False, fill_value=0.0)
+
+    def table(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        a, b = np.broadcast_arrays(a, b)
+        return interp(np.column_stack([a.ravel(), b.ravel()])).reshape(a.shape)
+    return table
+
+
 @dataclass
 class SliceAccumulator:
     """Running complex signal and fluid volume of one slice, per dynamic."""
@@ -127,9 +152,13 @@ class SliceAccumulator:
         self.volume = np.zeros((self.dynamics, m, m))
         self.weight = np.zeros(self.dynamics)
 
-    def frame_maps(self, position_m: np.ndarray, velocity_x_m_s: np.ndarray, side_m: float
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """One instant: (complex signal, sum w v, sum w) maps of shape (M, M)."""
+    def frame_maps(self, position_m: np.ndarray, velocity_x_m_s: np.ndarray, side_m: float,
+                   kernel_h_m: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One instant: (complex signal, sum w v, sum w) maps of shape (M, M). Footprint: the
+        cube of side `side_m` (exact partial volumes), or, with `kernel_h_m`, the SPH particle's
+        own kernel (Lucy, support h) integrated over the slab: the twin's continuous field."""
+        if kernel_h_m:
+            return self._kernel_maps(position_m, velocity_x_m_s, side_m, kernel_h_m)
         pr = self.protocol
         m = pr.matrix
         d = pr.slice_thickness_m
@@ -139,17 +168,26 @@ class SliceAccumulator:
                      - np.maximum(x - half, self.x_centre_m - d / 2), 0.0, None)
         sel = wx > 0
         if not sel.any():
-            z = np.zeros((m, m))
-            return z.astype(np.complex128), z, z
+            return self._empty()
         y, zc, v, wx = position_m[sel, 1], position_m[sel, 2], velocity_x_m_s[sel], wx[sel]
         edge = -(pr.centre_index + 0.5) * pr.voxel_m
         jy, ly = _axis_overlap(y, half, edge, pr.voxel_m, m)          # columns (y)
         # rows count downwards in z: row i spans z in [c - i - 1/2, c - i + 1/2] dx; use -z
         iz, lz = _axis_overlap(-zc, half, edge, pr.voxel_m, m)        # rows (-z)
         w = wx[:, None, None] * lz[:, :, None] * ly[:, None, :]
-        flat = (iz[:, :, None] * m + jy[:, None, :]).ravel()
-        w = w.ravel()
-        v_cm = np.repeat(v * 100.0, ly.shape[1] * lz.shape[1])
+        flat = (iz[:, :, None] * m + jy[:, None, :]).reshape(len(y), -1)
+        return self._accumulate(flat, w.reshape(len(y), -1), v)
+
+    def _empty(self):
+        z = np.zeros((self.protocol.matrix,) * 2)
+        return z.astype(np.complex128), z, z.copy()
+
+    def _accumulate(self, flat: np.ndarray, w: np.ndarray, v_m_s: np.ndarray):
+        """Sum weights w (N, K) of particles with velocities v into the voxels flat (N, K)."""
+        pr = self.protocol
+        m = pr.matrix
+        v_cm = np.broadcast_to((v_m_s * 100.0)[:, None], w.shape).ravel()
+        flat, w = flat.ravel(), w.ravel()
         phase = np.pi * v_cm / pr.venc_cm_s
         re = np.bincount(flat, weights=w * np.cos(phase), minlength=m * m)
         im = np.bincount(flat, weights=w * np.sin(phase), minlength=m * m)
@@ -157,8 +195,41 @@ class SliceAccumulator:
         vol = np.bincount(flat, weights=w, minlength=m * m)
         return ((re + 1j * im).reshape(m, m), lin.reshape(m, m), vol.reshape(m, m))
 
+    def _kernel_maps(self, position_m, velocity_x_m_s, side_m, h):
+        pr = self.protocol
+        m, dx, d = pr.matrix, pr.voxel_m, pr.slice_thickness_m
+        xi = position_m[:, 0] - self.x_centre_m
+        sel = np.abs(xi) < d / 2 + h
+        if not sel.any():
+            return self._empty()
+        table = _slab_kernel_table(h, d)
+        xi, y, z = xi[sel], position_m[sel, 1], position_m[sel, 2]
+        c = pr.centre_index
+        j0 = np.rint(y / dx + c).astype(np.int64)
+        i0 = np.rint(c - z / dx).astype(np.int64)
+        reach = int(math.ceil(h / dx)) + 1
+        off = np.arange(-reach, reach + 1)
+        ii = i0[:, None, None] + off[None, :, None]
+        jj = j0[:, None, None] + off[None, None, :]
+        dy = (jj - c) * dx - y[:, None, None]
+        dz = (c - ii) * dx - z[:, None, None]
+        rho = np.hypot(dy, dz)
+        # particle volume x slab-integrated kernel x voxel area = the particle's share of the voxel
+        w = side_m ** 3 * table(np.abs(xi)[:, None, None], rho) * dx * dx
+        w[(ii < 0) | (ii >= m) | (jj < 0) | (jj >= m)] = 0.0
+        flat = np.clip(ii, 0, m - 1) * m + np.clip(jj, 0, m - 1)
+        n = len(y)
+        _, lin, vol = self._accumulate(flat.reshape(n, -1), w.reshape(n, -1), velocity_x_m_s[sel])
+        # The SPH field is smooth on the scale h (> a voxel): a voxel's spins all see the
+        # interpolant sum V u W / sum V W at this instant, so the phase is encoded from it; the
+        # particles' own acoustic jitter (cm/s, single particles beyond VENC) is not a
+        # sub-voxel velocity spread and must not alias (measured: docs/observation.md).
+        with np.errstate(invalid="ignore", divide="ignore"):
+            v_cm = np.where(vol > 0, lin / vol, 0.0)
+        return vol * np.exp(1j * np.pi * v_cm / pr.venc_cm_s), lin, vol
+
     def add(self, t_s: float, position_m: np.ndarray, velocity_x_m_s: np.ndarray,
-            side_m: float) -> None:
+            side_m: float, kernel_h_m: float | None = None) -> None:
         """Add an instant to every window it lies in (trapezoidal weights)."""
         pr = self.protocol
         tol = 1e-6 * self.frame_dt_s
@@ -170,7 +241,7 @@ class SliceAccumulator:
                 hits.append((k, 0.5 if edge else 1.0))
         if not hits:
             return
-        sig, lin, vol = self.frame_maps(position_m, velocity_x_m_s, side_m)
+        sig, lin, vol = self.frame_maps(position_m, velocity_x_m_s, side_m, kernel_h_m)
         for k, wt in hits:
             self.signal[k] += wt * sig
             self.linear[k] += wt * lin
@@ -209,9 +280,10 @@ class SliceAccumulator:
 
 
 def observe_frames(frames: Iterable, protocol: Protocol, slice_x_m: dict[int, float],
-                   side_m: float, frame_dt_s: float, available_s: float | None = None
-                   ) -> dict[int, dict[str, np.ndarray]]:
-    """Stream frames (objects with time_s, position_m, velocity_m_s) through the scanner.
+                   side_m: float, frame_dt_s: float, available_s: float | None = None,
+                   kernel_h_m: float | None = None) -> dict[int, dict[str, np.ndarray]]:
+    """Stream frames (objects with time_s, position_m, velocity_m_s) through the scanner;
+    particles of volume side_m^3 with a cube footprint, or their SPH kernel (kernel_h_m).
 
     Returns, per segment, the images of `images()`. Dynamics are those of the protocol that
     fit wholly in [first_dynamic_start_s, available_s] (all of them if available_s is None).
@@ -228,7 +300,7 @@ def observe_frames(frames: Iterable, protocol: Protocol, slice_x_m: dict[int, fl
     for f in frames:
         vx = f.velocity_m_s[:, 0]
         for a in acc.values():
-            a.add(f.time_s, f.position_m, vx, side_m)
+            a.add(f.time_s, f.position_m, vx, side_m, kernel_h_m)
     out = {}
     for seg, a in acc.items():
         rng = np.random.default_rng(np.random.SeedSequence([protocol.seed, seg]))
@@ -279,7 +351,8 @@ def observe_run(run_dir, protocol: Protocol) -> dict[int, dict[str, np.ndarray]]
     p = trajectory.run_params(run_dir)
     xs = {seg: p.geometry.segment_centre_x_m(seg) for seg in protocol.segments}
     return observe_frames(trajectory.frames(run_dir), protocol, xs, p.numerics.fluid_spacing_m,
-                          p.run.output_interval_s, available_s=p.run.duration_s)
+                          p.run.output_interval_s, available_s=p.run.duration_s,
+                          kernel_h_m=p.numerics.h_m)
 
 
 def manifest_protocol(protocol: Protocol, n_dynamics: int) -> dict:

@@ -88,3 +88,35 @@ def test_runs_are_healthy(quick_runs):
         assert meta["status"] == "complete" and meta["leaked_particles"] == 0, name
         assert meta["lost_particles"] == 0, name
         assert meta["density_deviation_p999"] <= 0.02, name
+
+
+def test_scanner_mean_agrees_with_twin_windows(quick_runs, tmp_path):
+    """Issue 4: the quick LOVIS/slow run through `dcmdt observe` (noise on) and `dcmdt metrics`:
+    per 2 s dynamic, the MRI-resolution ROI mean velocity against the twin's slice mean
+    averaged over the same window. Noise alone would allow 3e-4 cm/s (6.4e-3 / sqrt(~500
+    voxels)); the rest is partial volume: the scanner sees the SPH field (kernel support
+    9.6 mm at quick, integrated over the slab) through a 0.5-fill ROI, the twin counts particle
+    centres in a sharp 8 mm slab. Measured on this run: bias -0.003 to -0.014 cm/s, rms
+    0.017-0.037 cm/s, largest 0.13 cm/s (docs/observation.md); held to bias <= 0.03, rms
+    <= 0.06, every dynamic <= 0.2 cm/s, flow-rate ratio 0.7-1.1 at segments 2 and 6."""
+    from .conftest import run_cli
+    run = quick_runs["LOVIS_slow"]
+    run_cli("observe", "--run", str(run), "--out", str(tmp_path / "mri"))
+    run_cli("metrics", "--run", str(run), "--out", str(tmp_path / "twin"))
+    run_cli("metrics", "--measured", str(tmp_path / "mri"), "--out", str(tmp_path / "meas"))
+    twin = pd.read_csv(tmp_path / "twin" / "metrics.csv")
+    meas = pd.read_csv(tmp_path / "meas" / "metrics.csv")
+    assert set(meas.columns) >= {"time_s", "segment", "mean_velocity_cm_s", "peak_velocity_cm_s",
+                                 "flow_rate_ml_s", "bottom_wall_shear_rate_s"}
+    tw = twin[twin.source == "twin"].copy()
+    tw["k"] = np.floor(tw.time_s / 2.0).astype(int)
+    for seg in (2, 6, 10):
+        m = meas[meas.segment == seg].sort_values("time_s")
+        w = tw[(tw.segment == seg) & (tw.k < len(m))].groupby("k").mean(numeric_only=True)
+        d = m.mean_velocity_cm_s.to_numpy() - w.mean_velocity_cm_s.to_numpy()
+        assert abs(d.mean()) <= 0.03, seg
+        assert np.sqrt((d ** 2).mean()) <= 0.06, seg
+        assert np.abs(d).max() <= 0.2, seg
+        if seg in (2, 6):
+            f_m, f_t = m.flow_rate_ml_s.to_numpy(), w.flow_rate_ml_s.to_numpy()
+            assert 0.7 <= (f_m @ f_t) / (f_t @ f_t) <= 1.1, seg
