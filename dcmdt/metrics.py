@@ -168,9 +168,9 @@ def twin_metrics(run_dir: str | Path, segments: tuple[int, ...] = (2, 6, 10),
             per_frame[seg].append(particle_metrics(f.position_m, f.velocity_m_s,
                                                    f.density_kg_m3, xc, thickness_m,
                                                    n.fluid_spacing_m, n.h_m, p.fluid.rho0_kg_m3))
-            d = f.position_m[:, 0] - (xc - thickness_m / 2)
-            depth[seg].append(np.clip(d, 0.0, thickness_m).sum())
-            count[seg].append(int(((d >= 0) & (d <= thickness_m)).sum()))
+            s, c = trajectory.slice_depth_and_count(f.position_m, xc, thickness_m)
+            depth[seg].append(s)
+            count[seg].append(c)
     t = np.asarray(times)
     rows = []
     for seg in segments:

@@ -81,15 +81,21 @@ def slice_mean_velocity(run_dir: str | Path, x_centre_m: float, thickness_m: flo
     particle velocities, it carries none of the acoustic jitter of the SPH particles.
     """
     times, depth, count = [], [], []
-    lo = x_centre_m - thickness_m / 2
     for f in frames(run_dir):
-        d = f.position_m[:, 0] - lo
         times.append(f.time_s)
-        depth.append(np.clip(d, 0.0, thickness_m).sum())
-        count.append(((d >= 0) & (d <= thickness_m)).sum())
+        s, n = slice_depth_and_count(f.position_m, x_centre_m, thickness_m)
+        depth.append(s)
+        count.append(n)
     t = np.asarray(times)
     u = interval_mean_velocity(t, np.asarray(depth), np.asarray(count, dtype=float))
     return 0.5 * (t[1:] + t[:-1]), u
+
+
+def slice_depth_and_count(position_m: np.ndarray, x_centre_m: float, thickness_m: float
+                          ) -> tuple[float, int]:
+    """Summed depth of the particles into the slice, clip(x - x_lo, 0, d), and the count inside."""
+    d = position_m[:, 0] - (x_centre_m - thickness_m / 2)
+    return float(np.clip(d, 0.0, thickness_m).sum()), int(((d >= 0) & (d <= thickness_m)).sum())
 
 
 def interval_mean_velocity(t: np.ndarray, depth: np.ndarray, count: np.ndarray) -> np.ndarray:
