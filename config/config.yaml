@@ -134,3 +134,23 @@ run:
   seed: 20220113                    # every random draw of a run (start perturbation, noise)
   initial_jitter_over_spacing: 0.02  # seeded random shift of the fluid lattice (+-, per axis):
                                      # change `seed` for an ensemble of perturbed starts
+
+# The validation workflow (Snakefile; issue 5): the paper's 2^3 full-factorial design.
+workflow:
+  design:
+    speed: [slow, fast]
+    fluid: [LOVIS, HIVIS]
+    fill: [0.6, 0.8]
+  # simulated seconds after settling: the slow wave's 60 s MRI scan; the fast wave has passed
+  # all ten segments after 36 s (auto), its scan holds 18 dynamics
+  duration_s: {slow: 60.0, fast: auto}
+  slices: [2, 6, 10]                 # MRI slices (segment centres), SPEC 2
+  response_segment: 6                # the ANOVA's response: bottom-wall shear at this segment
+  ranks: 1                           # MPI ranks per simulation (snakemake runs them side by side)
+  shear_convention: central          # central (1/2L, correct) | paper (1/L)
+  # The synthetic DCM (data_synthetic/): truth runs with what the baseline lacks (SPEC 4).
+  truth_effects: ["rheology=power_law", "segment_irregularity=0.05", "timing_offset_s=0.5"]
+  noise_seed: 2022
+  resources:
+    simulate: {mem_mb: 2000, runtime_min: 120}
+    analysis: {mem_mb: 2000, runtime_min: 20}

@@ -4,6 +4,13 @@ type: object
 additionalProperties: false
 required: [geometry, fluid, membrane, motility, numerics, effects, resolution, run]
 definitions:
+  resources:
+    type: object
+    additionalProperties: false
+    required: [mem_mb, runtime_min]
+    properties:
+      mem_mb: {type: integer, minimum: 100}
+      runtime_min: {type: integer, minimum: 1}
   positive: {type: number, exclusiveMinimum: 0}
   nonneg: {type: number, minimum: 0}
   per_fluid:
@@ -177,3 +184,46 @@ properties:
       leak_tolerance_particles: {type: integer, minimum: 0}
       seed: {type: integer, minimum: 0}
       initial_jitter_over_spacing: {type: number, minimum: 0, maximum: 0.2}
+  profile: {enum: [test, quick, paper]}
+  workflow:
+    type: object
+    additionalProperties: false
+    required: [design, duration_s, slices, response_segment, ranks, shear_convention,
+               truth_effects, noise_seed, resources]
+    properties:
+      design:
+        type: object
+        additionalProperties: false
+        required: [speed, fluid, fill]
+        properties:
+          speed: {type: array, items: {enum: [slow, fast]}, minItems: 2, maxItems: 2, uniqueItems: true}
+          fluid: {type: array, items: {enum: [LOVIS, HIVIS]}, minItems: 2, maxItems: 2, uniqueItems: true}
+          fill:
+            type: array
+            items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+            minItems: 2
+            maxItems: 2
+            uniqueItems: true
+      duration_s:
+        type: object
+        additionalProperties: false
+        required: [slow, fast]
+        properties:
+          slow: {oneOf: [{type: number, exclusiveMinimum: 0}, {const: auto}]}
+          fast: {oneOf: [{type: number, exclusiveMinimum: 0}, {const: auto}]}
+      slices:
+        type: array
+        items: {type: integer, minimum: 1, maximum: 30}
+        minItems: 1
+        uniqueItems: true
+      response_segment: {type: integer, minimum: 1, maximum: 30}
+      ranks: {type: integer, minimum: 1, maximum: 1024}
+      shear_convention: {enum: [central, paper]}
+      truth_effects: {type: array, items: {type: string, pattern: "^[a-z_.A-Z]+=.+$"}}
+      noise_seed: {type: integer, minimum: 0}
+      resources:
+        type: object
+        additionalProperties: false
+        properties:
+          simulate: {$ref: "#/definitions/resources"}
+          analysis: {$ref: "#/definitions/resources"}

@@ -38,11 +38,14 @@ def _complete_run(run_dir: Path) -> dict:
 
 
 def _protocol(args, meta: dict) -> observation.Protocol:
+    """The scanner of `observe` / `metrics --run` from the command line (seed: the run's)."""
     seed = args.seed if getattr(args, "seed", None) is not None else int(meta.get("seed") or 0)
     kw = dict(seed=seed, noise=not getattr(args, "no_noise", False),
               background_offset_cm_s=getattr(args, "background_offset", 0.0) or 0.0)
     if getattr(args, "dynamics", None):
         kw["dynamics"] = args.dynamics
+    if getattr(args, "segments", None):
+        kw["segments"] = args.segments
     return observation.Protocol(**kw)
 
 
@@ -81,7 +84,11 @@ def run_command(args) -> int:
     if args.run is not None:
         meta = _complete_run(args.run)
         p = trajectory.run_params(args.run)
-        protocol = observation.without_noise(observation.Protocol(seed=int(meta.get("seed") or 0)))
+        protocol = observation.without_noise(_protocol(args, meta))
+        segs = [s_ for s_ in protocol.segments if s_ <= p.geometry.segments]
+        if len(segs) != len(protocol.segments):
+            raise ConfigError(f"argument --segments has value {protocol.segments}; allowed: "
+                              f"segments 1-{p.geometry.segments}")
         rows = metrics.twin_metrics(args.run, protocol.segments, protocol.slice_thickness_m)
         images = observation.observe_run(args.run, protocol)
         rows += metrics.scanner_metrics(images, protocol.voxel_m, protocol.dynamic_times_s(),

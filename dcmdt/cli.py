@@ -49,6 +49,17 @@ def _ranks(text: str) -> int:
     return value
 
 
+def _segments(text: str) -> tuple[int, ...]:
+    try:
+        values = tuple(int(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        values = ()
+    if not values or min(values) < 1 or len(set(values)) != len(values):
+        raise argparse.ArgumentTypeError(f"value {text!r}; allowed: distinct segment numbers "
+                                         ">= 1, comma-separated, e.g. 2,6,10")
+    return values
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str):  # exit 2 with the message alone (no usage dump)
         self.exit(2, f"dcmdt: error: {message}\n")
@@ -131,6 +142,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="background phase offset in cm/s (default 0)")
     o.add_argument("--dynamics", type=_ranks, default=None, help="number of 2 s dynamics "
                                                                  "(default 30)")
+    o.add_argument("--segments", type=_segments, default=None,
+                   help="slice positions, comma-separated segment numbers (default 2,6,10)")
 
     mt = sub.add_parser("metrics", help="flow metrics (SPEC 3) of a run or a measured data set")
     src = mt.add_mutually_exclusive_group(required=True)
@@ -138,6 +151,8 @@ def build_parser() -> argparse.ArgumentParser:
                                               "the twin degraded to the scanner's")
     src.add_argument("--measured", type=Path, help="a measured data set directory")
     mt.add_argument("--out", required=True, type=Path)
+    mt.add_argument("--segments", type=_segments, default=None,
+                    help="slices of a run, comma-separated segment numbers (default 2,6,10)")
     mt.add_argument("--shear-convention", choices=("central", "paper"), default="central",
                     help="central: dv = (v[i+1] - v[i-1]) / 2L (correct, default); paper: / L "
                          "(the paper's eqs. 16-17)")

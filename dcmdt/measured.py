@@ -86,6 +86,20 @@ def sha256(path: Path) -> str:
     return h.hexdigest()
 
 
+def write_npz(path: Path, **arrays: np.ndarray) -> None:
+    """A compressed .npz (readable by np.load) whose bytes depend on the arrays only: fixed
+    zip timestamps, so a regenerated data set is bit-identical to the committed one."""
+    import io
+    import zipfile
+    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+        for key, arr in arrays.items():
+            buf = io.BytesIO()
+            np.lib.format.write_array(buf, np.ascontiguousarray(arr), allow_pickle=False)
+            info = zipfile.ZipInfo(f"{key}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            zf.writestr(info, buf.getvalue())
+
+
 def write(out: Path, protocol: dict, condition: dict, slices: dict[int, dict],
           slice_x_m: dict[int, float], provenance: dict, image_position: dict[int, list]) -> Path:
     """Write a data set; `slices[seg]` holds velocity_cm_s, roi, magnitude arrays. The manifest
@@ -101,9 +115,8 @@ def write(out: Path, protocol: dict, condition: dict, slices: dict[int, dict],
         name = f"slice_seg{seg:02d}.npz"
         arrays = slices[seg]
         tmp = out / (name + ".tmp.npz")
-        np.savez_compressed(tmp, velocity_cm_s=arrays["velocity_cm_s"].astype(np.float32),
-                            roi=arrays["roi"].astype(bool),
-                            magnitude=arrays["magnitude"].astype(np.float32))
+        write_npz(tmp, velocity_cm_s=arrays["velocity_cm_s"].astype(np.float32),
+                  roi=arrays["roi"].astype(bool), magnitude=arrays["magnitude"].astype(np.float32))
         tmp.replace(out / name)
         sums[name] = sha256(out / name)
         entries.append({"segment": int(seg), "file": name,

@@ -390,14 +390,16 @@ def write_observation(run_dir, out, protocol: Protocol) -> "Path":
                  "fluid": p.fluid.name, "fill": cfg["run"]["fill"]}
     run_meta = json.loads((run_dir / "run.json").read_text())
     here = code_provenance()
+    # deterministic (no time stamp, no commit): a regenerated data set is bit-identical
     prov = {"source": "dcmdt observe (synthetic PC-MRI of a twin run)",
-            "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
-            "code_version": here["code_version"], "dcmdt_version": here["dcmdt_version"],
+            "dcmdt_version": here["dcmdt_version"],
             "source_run_lammps_version": run_meta.get("lammps_version"),
             "noise_seed": protocol.seed}
     path = measured.write(out, manifest_protocol(protocol, n_dyn), condition, images, xs, prov,
                           {seg: [xs[seg], -c, c] for seg in images})
     (out / "forward_model.json").write_text(json.dumps(
         {"protocol": protocol.to_dict(), "source_run": str(run_dir.resolve()),
-         "source_run_config_hash": run_meta.get("config_hash")}, indent=2) + "\n")
+         "source_run_config_hash": run_meta.get("config_hash"),
+         "code_version": here["code_version"],
+         "created": time.strftime("%Y-%m-%dT%H:%M:%S")}, indent=2) + "\n")
     return path

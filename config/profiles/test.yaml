@@ -14,3 +14,7 @@ numerics:
     # the effective viscosities those coefficients give (the same measurement; recorded in
     # run.json's viscosity_calibration)
     morris_effective_pa_s: {LOVIS: 0.0291, HIVIS: 0.0849}
+workflow:
+  duration_s: {slow: 12.0, fast: 8.0}   # segment 1's local contraction on either wave
+  slices: [1, 2]
+  response_segment: 1

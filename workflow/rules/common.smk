@@ -1,0 +1,46 @@
+# Config, design table and paths shared by the rules.
+import json
+from pathlib import Path
+
+from snakemake.exceptions import WorkflowError
+
+from dcmdt.config import ConfigError, config_hash, load_config
+from dcmdt.validation import condition_named, design
+
+PROFILE = config.get("profile", "quick")
+try:
+    CFG = load_config(PROFILE, {k: v for k, v in config.items() if k != "profile"})
+except ConfigError as exc:
+    raise WorkflowError(f"dcmdt config: {exc}")
+WF = CFG["workflow"]
+CONDITIONS = [c.name for c in design(WF)]
+RANKS = WF["ranks"]
+SIM_RES = WF["resources"]["simulate"]
+ANA_RES = WF["resources"]["analysis"]
+RESULTS = f"results/{PROFILE}"
+DATA = f"data_synthetic/{PROFILE}"
+
+
+wildcard_constraints:
+    cond="|".join(CONDITIONS),
+    kind="twin|truth",
+
+
+def simulate_args(cond, kind):
+    c = condition_named(WF, cond)
+    args = ["--profile", PROFILE, "--speed", c.speed, "--fluid", c.fluid, "--fill", str(c.fill),
+            "--ranks", str(RANKS), "--quiet"]
+    duration = WF["duration_s"][c.speed]
+    if duration != "auto":
+        args += ["--duration", str(duration)]
+    for key, value in config.items():      # --config overrides reach every run as --set
+        if key not in ("profile", "workflow"):
+            args += ["--set", f"{key}={json.dumps(value)}"]
+    if kind == "truth":
+        for effect in WF["truth_effects"]:
+            args += ["--effect", effect]
+    return args
+
+
+def noise_seed(cond):
+    return WF["noise_seed"] + CONDITIONS.index(cond)
