@@ -92,8 +92,8 @@ def _shear_figure(per_cond: dict, seg: int) -> str:
             ax.text(ax.get_xlim()[0], g, f" USP II {rpm:g} rpm", fontsize=6, color="C1", va="bottom")
         ax.set_title(name, fontsize=8)
         ax.set_xlabel("time (s)", fontsize=8)
-    axes[0, 0].set_ylabel(f"bottom-wall shear, seg. {seg} (1/s)")
-    axes[1, 0].set_ylabel(f"bottom-wall shear, seg. {seg} (1/s)")
+    fig.supylabel(f"bottom-wall shear rate, segment {seg} (1/s)")
+    fig.tight_layout()
     axes[0, 0].legend(fontsize=7)
     return _png(fig)
 

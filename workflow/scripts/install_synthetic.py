@@ -16,6 +16,8 @@ for cond, src in zip(sm.params.conditions, sm.input.data):
     src, dst = Path(src), target / cond
     dst.mkdir(parents=True, exist_ok=True)
     for f in sorted(src.iterdir()):
+        if f.name.startswith("."):        # Snakemake's directory time stamp
+            continue
         if f.name == "forward_model.json":
             truth[cond] = json.loads(f.read_text())
             continue
