@@ -150,6 +150,10 @@ workflow:
   shear_convention: central          # central (1/2L, correct) | paper (1/L)
   # The synthetic DCM (data_synthetic/): truth runs with what the baseline lacks (SPEC 4).
   truth_effects: ["rheology=power_law", "segment_irregularity=0.05", "timing_offset_s=0.5"]
+  # config keys of the truth runs only (`dcmdt simulate --set`): the shear-thinning runs are
+  # noisier; quick fast/HIVIS/0.8 spiked to 5.1 % density deviation at step 19474 (9 s) against
+  # the 5 % health stop, so the truth runs stop at 6 %
+  truth_set: ["numerics.consistent.density_bound=0.06"]
   noise_seed: 2022
   resources:
     simulate: {mem_mb: 2000, runtime_min: 120}

@@ -220,6 +220,7 @@ properties:
       ranks: {type: integer, minimum: 1, maximum: 1024}
       shear_convention: {enum: [central, paper]}
       truth_effects: {type: array, items: {type: string, pattern: "^[a-z_.A-Z]+=.+$"}}
+      truth_set: {type: array, items: {type: string, pattern: "^[a-z_.A-Z0-9]+=.+$"}}
       noise_seed: {type: integer, minimum: 0}
       resources:
         type: object

@@ -39,6 +39,8 @@ def simulate_args(cond, kind):
     if kind == "truth":
         for effect in WF["truth_effects"]:
             args += ["--effect", effect]
+        for item in WF.get("truth_set", []):
+            args += ["--set", item]
     return args
 
 
