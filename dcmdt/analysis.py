@@ -20,6 +20,7 @@ from pathlib import Path
 import pandas as pd
 
 from . import measured, metrics, observation, trajectory
+from .jsonio import write_json
 from .config import ConfigError, load_config, resolve
 from .motility import schedule_for
 
@@ -64,7 +65,7 @@ def write_metrics(rows: list[dict], schedule, out: Path, info: dict) -> pd.DataF
     table.to_csv(out / "metrics.csv", index=False, float_format="%.6g")
     summary = pd.DataFrame(metrics.contraction_summary(table, schedule))
     summary.to_csv(out / "contraction.csv", index=False, float_format="%.6g")
-    (out / "metrics.json").write_text(json.dumps(info, indent=2) + "\n")
+    write_json(out / "metrics.json", info)
     return table
 
 

@@ -16,6 +16,7 @@ import os
 from pathlib import Path
 
 from .config import SimulationParams
+from .jsonio import write_json
 from .verification import kolmogorov_viscosity
 
 TOLERANCE = 0.05      # aim well inside the 10 % acceptance band
@@ -90,6 +91,5 @@ def calibrate(p: SimulationParams, use_cache: bool = True) -> tuple[SimulationPa
               "eta_model_pa_s": best["eta_model_pa_s"],
               "eta_effective_pa_s": best["eta_effective_pa_s"],
               "relative_error": best["eta_effective_pa_s"] / target - 1, "history": history}
-    cache.parent.mkdir(parents=True, exist_ok=True)
-    cache.write_text(json.dumps(record, indent=2))
+    write_json(cache, record)
     return with_model_viscosity(p, record["eta_model_pa_s"], record["eta_effective_pa_s"]), record

@@ -265,12 +265,22 @@ def geometry_params(cfg: Mapping) -> GeometryParams:
     return GeometryParams(**g)
 
 
+# The segment drive is refreshed about every DRIVE_REFRESH_S (dcmdt.lammps_input).
+DRIVE_REFRESH_S = 0.01
+
+
 def _time_step(spacing: float, h: float, c0: float, nu: float, cfl: float,
                output_interval: float) -> float:
-    """Largest dt within the acoustic CFL and viscous limits that divides the output interval."""
+    """Largest dt within the acoustic CFL and viscous limits that divides the output interval
+    into a whole number of drive refreshes (each a whole number of steps). Every time the run
+    stops at (settling stages, checkpoints: multiples of the output interval) is then a refresh
+    step, so a run resumed from any checkpoint repeats the uninterrupted one bit for bit on one
+    MPI rank (measured: docs/engine.md; a misaligned checkpoint re-samples the drive at the
+    restart step and the chaotic particle noise amplifies the difference)."""
     dt_max = min(cfl * h / c0, 0.125 * h * h / nu)
+    refreshes = max(1, round(output_interval / DRIVE_REFRESH_S))
     n = math.ceil(output_interval / dt_max - 1e-9)
-    return output_interval / n
+    return output_interval / (refreshes * math.ceil(n / refreshes))
 
 
 def resolve(cfg: Mapping) -> SimulationParams:

@@ -12,6 +12,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from .jsonio import write_json
+
 
 def simulate_job(run_dir: Path, args: list[str], marker: Path, log: Path) -> dict:
     """Run `dcmdt simulate ARGS --out RUN_DIR` (fresh, resumed, or already complete) and write
@@ -39,12 +41,11 @@ def simulate_job(run_dir: Path, args: list[str], marker: Path, log: Path) -> dic
         status = json.loads(status_path.read_text())
     with open(log, "a") as fh:
         fh.write(f"run {run_dir}: {action}; status {status.get('status')}\n")
-    marker.parent.mkdir(parents=True, exist_ok=True)
     keep = {k: status.get(k) for k in ("status", "config_hash", "code_version", "lammps_version",
                                        "seed", "wall_seconds", "max_density_deviation",
                                        "clustered_particle_fraction", "leaked_particles",
                                        "lost_particles", "effects")}
-    marker.write_text(json.dumps({"run_dir": str(run_dir), **keep}, indent=2) + "\n")
+    write_json(marker, {"run_dir": str(run_dir), **keep})
     return status
 
 

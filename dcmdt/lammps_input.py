@@ -24,7 +24,7 @@ import numpy as np
 
 from . import geometry as geo
 from . import rheology
-from .config import SimulationParams
+from .config import DRIVE_REFRESH_S, SimulationParams
 from .motility import Schedule, lammps_variables
 
 MOBILE_TYPES = (geo.DRIVEN, geo.PASSIVE)
@@ -49,13 +49,18 @@ def make_plan(p: SimulationParams) -> Plan:
     steps = lambda seconds: max(1, int(round(seconds / dt)))
     settle = int(round(p.numerics.settle_s / dt))
     total = settle + steps(p.run.duration_s)
-    every_ckpt = steps(p.run.checkpoint_interval_s)
+    drive = steps(DRIVE_REFRESH_S)
+    # Checkpoints fall on drive refresh steps (a resume re-samples the drive: bit-identical
+    # only there; config._time_step makes the settling phase a whole number of refreshes).
+    aligned = lambda step: max(drive, drive * round(step / drive))
+    every_ckpt = aligned(steps(p.run.checkpoint_interval_s))
     ends = list(range(settle + every_ckpt, total, every_ckpt)) + [total]
     if settle:
         # settling in SETTLE_STAGES chunks whose damping falls by 10x each (a gentle release)
-        ends = [round(settle * (i + 1) / SETTLE_STAGES) for i in range(SETTLE_STAGES)] + ends
+        ends = [aligned(settle * (i + 1) / SETTLE_STAGES) for i in range(SETTLE_STAGES - 1)] \
+            + [settle] + ends
     return Plan(dt, settle, total, steps(p.run.output_interval_s), steps(p.run.ovito_interval_s),
-                steps(p.run.thermo_interval_s), steps(0.01), tuple(ends))
+                steps(p.run.thermo_interval_s), drive, tuple(sorted(set(ends))))
 
 
 def write_data(path: Path, particles: geo.Particles, p: SimulationParams) -> None:
@@ -162,9 +167,9 @@ def pair_section(p: SimulationParams) -> list[str]:
 
 
 def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedule,
-                 plan: Plan, start: str, first_chunk: int) -> str:
-    """The LAMMPS input: set-up from `start` (data or restart file), then chunks from
-    `first_chunk` on, each ending with a checkpoint."""
+                 plan: Plan, start: str, first_chunk: int, ranks: int = 1) -> str:
+    """The LAMMPS input for `ranks` MPI ranks: set-up from `start` (data or restart file),
+    then chunks from `first_chunk` on, each ending with a checkpoint."""
     g, n, m = p.geometry, p.numerics, p.membrane
     R, R_p, rc = g.lumen_radius_m, particles.membrane_radius_m, n.wall_cutoff_m
     x_end = g.model_length_m
@@ -204,10 +209,14 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
           "group fluid type " + " ".join(str(t) for t in fluid_types), "group passive type 3",
           "group rigid type 4"]
     L += [f"group seg{k} molecule {k}" for k in range(1, g.segments + 1)]
-    # MPI: split along the axis; the fluid fills only the compartment, so balance by cost
-    # (fluid pairs dominate; rigid wall particles are nearly free)
-    L += ["balance 1.0 shift x 20 1.02 weight group 2 fluid 1.0 rigid 0.05",
-          "fix rebalance all balance 2000 1.05 shift x 20 1.02 weight group 2 fluid 1.0 rigid 0.05"]
+    if ranks > 1:
+        # MPI: split along the axis; the fluid fills only the compartment, so balance by cost
+        # (fluid pairs dominate; rigid wall particles are nearly free). Not on one rank: there
+        # `balance` moves coordinates by a rounding error (measured), so a resumed run, which
+        # balances again at its restart step, would leave the uninterrupted one.
+        L += ["balance 1.0 shift x 20 1.02 weight group 2 fluid 1.0 rigid 0.05",
+              "fix rebalance all balance 2000 1.05 shift x 20 1.02 weight group 2 fluid 1.0 "
+              "rigid 0.05"]
     L += ["variable t equal step*dt",
           "variable rad atom sqrt(y*y+z*z)+1.0e-12",
           f"variable inward atom ({R_p:.7g}-v_rad)/{R:.7g}",

@@ -36,6 +36,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .jsonio import write_json
+
 FORMAT = "dcmdt-measured"
 FORMAT_VERSION = 1
 SPEEDS = ("slow", "fast")
@@ -126,9 +128,7 @@ def write(out: Path, protocol: dict, condition: dict, slices: dict[int, dict],
     manifest = {"format": FORMAT, "format_version": FORMAT_VERSION, "kind": "maps",
                 "protocol": protocol, "condition": condition, "slices": entries,
                 "provenance": provenance, "files_sha256": sums}
-    tmp = out / "manifest.json.tmp"
-    tmp.write_text(json.dumps(manifest, indent=2) + "\n")
-    tmp.replace(manifest_path)
+    write_json(manifest_path, manifest)
     return out
 
 

@@ -32,6 +32,8 @@ from typing import Iterable, Iterator
 
 import numpy as np
 
+from .jsonio import write_json
+
 
 @dataclass(frozen=True)
 class Protocol:
@@ -370,7 +372,7 @@ def manifest_protocol(protocol: Protocol, n_dynamics: int) -> dict:
             "roi": f"voxels with fluid signal >= {protocol.roi_threshold} of a full voxel"}
 
 
-def write_observation(run_dir, out, protocol: Protocol) -> "Path":
+def write_observation(run_dir, out, protocol: Protocol):
     """`dcmdt observe`: a run seen by the scanner, as a measured data set (dcmdt.measured).
     The full forward-model settings (seed, background) go to forward_model.json beside the
     manifest, which the loader never reads: the data set itself reveals no model."""
@@ -397,9 +399,9 @@ def write_observation(run_dir, out, protocol: Protocol) -> "Path":
             "noise_seed": protocol.seed}
     path = measured.write(out, manifest_protocol(protocol, n_dyn), condition, images, xs, prov,
                           {seg: [xs[seg], -c, c] for seg in images})
-    (out / "forward_model.json").write_text(json.dumps(
-        {"protocol": protocol.to_dict(), "source_run": str(run_dir.resolve()),
-         "source_run_config_hash": run_meta.get("config_hash"),
-         "code_version": here["code_version"],
-         "created": time.strftime("%Y-%m-%dT%H:%M:%S")}, indent=2) + "\n")
+    write_json(out / "forward_model.json",
+               {"protocol": protocol.to_dict(), "source_run": str(run_dir.resolve()),
+                "source_run_config_hash": run_meta.get("config_hash"),
+                "code_version": here["code_version"],
+                "created": time.strftime("%Y-%m-%dT%H:%M:%S")})
     return path

@@ -29,6 +29,7 @@ import numpy as np
 
 from . import __version__, calibration, geometry as geo, lammps_env, lammps_input, motility, rheology
 from .config import ConfigError, SimulationParams, config_hash
+from .jsonio import write_json
 from .trajectory import read_dump
 
 THERMO_KEYS = ["step", "time_s", "atoms", "rho_min", "rho_max", "v_max", "leaked"]
@@ -98,12 +99,6 @@ def provenance(cfg: dict) -> dict:
     return {"config_hash": config_hash(cfg), **code_provenance()}
 
 
-def _write_json(path: Path, data: dict) -> None:
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(data, indent=2, default=str))
-    os.replace(tmp, path)
-
-
 @dataclass
 class RunDirectory:
     path: Path
@@ -122,7 +117,7 @@ class RunDirectory:
     def add_checkpoint(self, chunk: int, step: int, file: str) -> None:
         entries = [c for c in self.checkpoints() if c["chunk"] < chunk]
         entries.append({"chunk": chunk, "step": step, "file": file})
-        _write_json(self.path / "checkpoints" / "checkpoints.json", entries)
+        write_json(self.path / "checkpoints" / "checkpoints.json", entries)
         # keep the two newest restart files
         for old in entries[:-2]:
             (self.path / old["file"]).unlink(missing_ok=True)
@@ -228,17 +223,17 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
             if int(f.name[len(prefix):len(prefix) + 4]) >= first_chunk:
                 f.unlink()
     thermo_rows = _read_thermo_csv(out / "thermo.csv", max_step=first_step)
-    _write_json(out / "config.json", {"config": cfg, "resolved": p.to_dict(),
+    write_json(out / "config.json", {"config": cfg, "resolved": p.to_dict(),
                                       "geometry": particles.summary(p.geometry)})
     (out / "in.lmp").write_text(lammps_input.input_script(p, particles, schedule, plan, start,
-                                                          first_chunk))
+                                                          first_chunk, ranks))
     status = {"status": "running", **prov, "ranks": ranks, "seed": p.run.seed,
               "profile": p.run.profile, "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
               "resumed_from_step": first_step if first_step else None,
               "viscosity_calibration": viscosity_record,
               "effects": p.effects.active() if p.effects is not None else [],
               "wall_seconds_previous": (prev or {}).get("wall_seconds", 0.0)}
-    _write_json(rd.run_json, status)
+    write_json(rd.run_json, status)
 
     health = Health(p.numerics.density_bound, p.fluid.rho0_kg_m3, particles.position_m.shape[0],
                     p.run.leak_tolerance_particles, plan.settle_steps)
@@ -251,7 +246,7 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
                      f"dt {plan.dt_s:.3g} s, {plan.total_steps} steps, {ranks} MPI rank(s)")
     classes = rheology.classes_for(p)
     if classes:
-        _write_json(out / "rheology.json", rheology.driver_spec(p, classes, plan.dt_s))
+        write_json(out / "rheology.json", rheology.driver_spec(p, classes, plan.dt_s))
     cmd = lammps_env.command("in.lmp", "log.lammps" if not first_step else f"log.{first_step}.lammps",
                              ranks, "rheology.json" if classes else None)
     t0 = time.time()
@@ -298,7 +293,7 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
         os.killpg(proc.pid, signal.SIGTERM)
         proc.wait()
         status.update(status="interrupted", last_step=last_step)
-        _write_json(rd.run_json, status)
+        write_json(rd.run_json, status)
         progress.message(f"interrupted at step {last_step}; resume with --resume")
         log.close()
         raise
@@ -322,7 +317,7 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
         finished=time.strftime("%Y-%m-%dT%H:%M:%S"))
     if failure:
         status.update(status="failed", failure=failure)
-        _write_json(rd.run_json, status)
+        write_json(rd.run_json, status)
         progress.message(f"FAILED: {failure}")
         log.close()
         raise SimulationUnstable(failure)
@@ -330,7 +325,7 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
     status.update(frame_statistics(out, p.fluid.rho0_kg_m3, plan.settle_steps,
                                    p.numerics.fluid_spacing_m))
     status["status"] = "complete"
-    _write_json(rd.run_json, status)
+    write_json(rd.run_json, status)
     progress.message(f"complete: {plan.total_steps} steps in {wall:.1f} s wall; "
                      f"max density deviation {health.max_density_deviation_settled:.4f}")
     log.close()

@@ -5,12 +5,10 @@ statistics are `dcmdt.stats`, the metrics `dcmdt.metrics`.
 from __future__ import annotations
 
 import itertools
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from . import stats
@@ -169,9 +167,3 @@ def regression(new: dict, golden: dict) -> list[str]:
     return moved
 
 
-def write_json(path: Path, data: dict) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, default=lambda o: o.item()
-                              if isinstance(o, np.generic) else str(o)) + "\n")
-    tmp.replace(path)

@@ -111,28 +111,37 @@ def test_contraction_tracks_schedule_fast(fast_run):
     assert occ2[np.argmin(abs(t2 - ev2["relaxed_s"]))] == pytest.approx(-0.20, abs=0.05)
 
 
-def test_interrupted_run_resumes_to_the_same_result(slow_run, runs_dir):
-    """Kill a run after its first post-settling checkpoint, resume it, compare."""
-    ref_out, ref = slow_run
-    out = runs_dir / "test_resume"
-    cmd = [sys.executable, "-m", "dcmdt.cli", "simulate", "--quiet", "--profile", "test",
-           "--speed", "slow", "--ranks", "2", "--out", str(out)]
+def _kill_after_checkpoint(out, args: list[str], after_step: int) -> None:
+    """Start `dcmdt simulate` on `out`, kill it (as hard as a power cut) once it has written
+    a checkpoint beyond `after_step`; the run must be left incomplete and unreadable."""
+    cmd = [sys.executable, "-m", "dcmdt.cli", "simulate", "--quiet", *args, "--out", str(out)]
     proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True)
-    settle_steps = round(ref["parameters"]["numerics"]["settle_s"]
-                         / ref["parameters"]["numerics"]["dt_s"])
     deadline = time.time() + 900
     ckpt = out / "checkpoints" / "checkpoints.json"
     while time.time() < deadline:
-        if ckpt.exists() and any(c["step"] > settle_steps + 10 for c in json.loads(ckpt.read_text())):
+        if ckpt.exists() and any(c["step"] > after_step for c in json.loads(ckpt.read_text())):
             break
-        time.sleep(0.5)
-    os.killpg(proc.pid, signal.SIGKILL)          # as hard as a power cut
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
-    status = json.loads((out / "run.json").read_text())
-    assert status["status"] != "complete"
+    assert json.loads((out / "run.json").read_text())["status"] != "complete"
     with pytest.raises(ValueError, match="not complete"):
         next(trajectory.frames(out))
-    resumed = simulate(out, "--profile", "test", "--speed", "slow", "--ranks", "2", "--resume")
+
+
+def _settle_steps(meta: dict) -> int:
+    n = meta["parameters"]["numerics"]
+    return round(n["settle_s"] / n["dt_s"])
+
+
+def test_interrupted_run_resumes_to_the_same_result(slow_run, runs_dir):
+    """Kill a 2-rank run after its first post-settling checkpoint, resume it, compare."""
+    ref_out, ref = slow_run
+    out = runs_dir / "test_resume"
+    args = ["--profile", "test", "--speed", "slow", "--ranks", "2"]
+    settle_steps = _settle_steps(ref)
+    _kill_after_checkpoint(out, args, settle_steps + 10)
+    resumed = simulate(out, *args, "--resume")
     assert resumed["status"] == "complete" and resumed["resumed_from_step"] > settle_steps
     a = pd.read_csv(ref_out / "wall_displacement.csv")
     b = pd.read_csv(out / "wall_displacement.csv")
@@ -149,6 +158,27 @@ def test_interrupted_run_resumes_to_the_same_result(slow_run, runs_dir):
         # ~2 mm/s; the flow signals ~1 cm/s), their time averages within 1 mm/s.
         assert np.abs(va - vb).max() < 0.005
         assert abs(va.mean() - vb.mean()) < 0.001
+
+
+def test_resumed_one_rank_run_is_bit_identical(runs_dir):
+    """On one rank a run killed after a checkpoint and resumed writes exactly the frames of the
+    uninterrupted run (checkpoints on drive refresh steps, no `balance`: docs/engine.md).
+    Before that, a resume moved the peak wall shear of a 2 s workflow run by 30 %."""
+    import gzip
+    args = ["--profile", "test", "--speed", "fast", "--duration", "1.0",
+            "--set", "run.checkpoint_interval_s=0.25", "--ranks", "1"]
+    ref = simulate(runs_dir / "bit_ref", *args)
+    out = runs_dir / "bit_resumed"
+    # beyond the first post-settling checkpoint: the resume starts during the wave
+    _kill_after_checkpoint(out, args, _settle_steps(ref) + 10)
+    resumed = simulate(out, *args, "--resume")
+    assert resumed["resumed_from_step"] > _settle_steps(ref)
+    names = sorted(p.name for p in (runs_dir / "bit_ref" / "frames").glob("*.gz"))
+    assert names == sorted(p.name for p in (out / "frames").glob("*.gz")) and len(names) > 4
+    for name in names:
+        a = gzip.decompress((runs_dir / "bit_ref" / "frames" / name).read_bytes())
+        b = gzip.decompress((out / "frames" / name).read_bytes())
+        assert a == b, name
 
 
 def test_unstable_run_stops_with_cause_step_and_remedy(runs_dir):

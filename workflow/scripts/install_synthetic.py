@@ -6,6 +6,8 @@ import json
 import shutil
 from pathlib import Path
 
+from dcmdt.jsonio import write_json
+
 sm = snakemake  # noqa: F821
 target = Path(sm.params.target)
 report = {"profile": sm.params.profile, "config_hash": sm.params.config_hash,
@@ -29,9 +31,8 @@ for cond, src in zip(sm.params.conditions, sm.input.data):
         shutil.copyfile(f, old_path)
 for cond, run in zip(sm.params.conditions, sm.input.runs):
     truth.setdefault(cond, {})["truth_run"] = json.loads(Path(run).read_text())
-(target / "truth.json").write_text(json.dumps({"note": "the truth behind the synthetic data; "
-                                                       "never read by the workflow",
-                                               **report, "runs": truth}, indent=2) + "\n")
-Path(sm.output[0]).write_text(json.dumps(report, indent=2) + "\n")
+write_json(target / "truth.json", {"note": "the truth behind the synthetic data; never read by "
+                                           "the workflow", **report, "runs": truth})
+write_json(Path(sm.output[0]), report)
 Path(sm.log[0]).write_text("\n".join(f"{k}: identical={v['identical_to_committed']}"
                                      for k, v in report["files"].items()) + "\n")

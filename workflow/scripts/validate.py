@@ -3,6 +3,7 @@ import sys
 from pathlib import Path
 
 from dcmdt import validation
+from dcmdt.jsonio import write_json
 from dcmdt.validation import condition_named
 
 sm = snakemake  # noqa: F821
@@ -16,4 +17,4 @@ result, tables = validation.assemble(conds, twin, measured, wf["slices"], wf["re
                                      window_s=2.0, profile=sm.params.profile)
 tables["tss"].to_csv(sm.output.tss, index=False)
 tables["design"].to_csv(sm.output.design, index=False)
-validation.write_json(Path(sm.output.metrics), result)
+write_json(Path(sm.output.metrics), result)
