@@ -1,4 +1,4 @@
-"""Command line: `dcmdt geometry` and `dcmdt simulate`.
+"""Command line: `dcmdt geometry`, `simulate`, `synth`, `observe`, `metrics`.
 
 Every argument is validated (and merged into the validated config) before LAMMPS starts; a bad
 value stops with a message naming the argument, the value and what is allowed.
@@ -12,7 +12,8 @@ import sys
 from pathlib import Path
 
 from . import geometry as geo
-from .config import PROFILES, ConfigError, load_config, motility_preset, resolve
+from .config import (PROFILES, ConfigError, load_config, merge_overrides as _merge,
+                     motility_preset, resolve, set_override as _set_override)
 from .effects import effect_override
 
 
@@ -78,26 +79,6 @@ def _speed_override(speed: str) -> dict:
     return {"run": {"speed": name}, "motility": {"speed_m_s": {name: value / 100.0}}}
 
 
-def _set_override(text: str) -> dict:
-    """--set a.b.c=VALUE -> {"a": {"b": {"c": VALUE}}}, VALUE parsed as YAML."""
-    import yaml
-    key, sep, value = text.partition("=")
-    if not sep or not key or any(not part for part in key.split(".")):
-        raise ConfigError(f"argument --set has value {text!r}; allowed: KEY=VALUE with a dotted "
-                          "config key, e.g. numerics.paper.c0_m_s=0.3")
-    tree: dict = yaml.safe_load(value)
-    for part in reversed(key.split(".")):
-        tree = {part: tree}
-    return tree
-
-
-def _merge(a: dict, b: dict) -> dict:
-    out = dict(a)
-    for k, v in b.items():
-        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
-    return out
-
-
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="dcmdt", description="Digital twin of the Dynamic Colon Model")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -145,6 +126,29 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--segments", type=_segments, default=None,
                    help="slice positions, comma-separated segment numbers (default 2,6,10)")
 
+    sy = sub.add_parser("synth", help="a measured data set from a truth model (the twin with "
+                                      "effects on) through the PC-MRI forward model")
+    sy.add_argument("--profile", choices=PROFILES, default="quick")
+    sy.add_argument("--speed", default=None, help="slow or fast (default: both design levels)")
+    sy.add_argument("--fluid", choices=("LOVIS", "HIVIS"), default=None,
+                    help="default: both design levels")
+    sy.add_argument("--fill", type=_fill, default=None, help="default: both design levels")
+    sy.add_argument("--effect", action="append", default=[], metavar="NAME=VALUE",
+                    help="a model extension of `simulate --effect` (repeatable; none: the "
+                         "baseline), or mri_background_offset=CM_S (a scanner artefact)")
+    sy.add_argument("--seed", type=int, default=None,
+                    help="seeds the truth run's start (run.seed) and the scanner noise (seed + "
+                         "design index); default: the config's run.seed and workflow.noise_seed")
+    sy.add_argument("--duration", type=_positive_float("--duration"), default=None,
+                    help="simulated seconds after settling (default: workflow.duration_s)")
+    sy.add_argument("--segments", type=_segments, default=None,
+                    help="slice positions (default: workflow.slices)")
+    sy.add_argument("--ranks", type=_ranks, default=1, help="MPI ranks per truth run")
+    sy.add_argument("--runs", type=Path, default=None,
+                    help="where the truth runs go (default: OUT/truth_runs)")
+    sy.add_argument("--out", required=True, type=Path, help="the data set directory to write")
+    sy.add_argument("--quiet", action="store_true")
+
     mt = sub.add_parser("metrics", help="flow metrics (SPEC 3) of a run or a measured data set")
     src = mt.add_mutually_exclusive_group(required=True)
     src.add_argument("--run", type=Path, help="a complete run directory: twin resolution and "
@@ -162,6 +166,22 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
+        if args.command == "synth":
+            from . import synth
+            chosen = synth.conditions(args.profile, args.speed, args.fluid, args.fill)
+            jobs = synth.plan(args.profile, chosen, args.effect, args.seed, args.duration,
+                              args.segments)
+            from .runner import SimulationUnstable
+            try:
+                truth = synth.synthesize(jobs, args.out, args.effect, args.seed, args.ranks,
+                                         args.quiet, args.runs)
+            except SimulationUnstable as exc:
+                print(f"dcmdt: truth simulation stopped: {exc}", file=sys.stderr)
+                return 3
+            print(json.dumps({"data_sets": {c: str(args.out / v["data_set"])
+                                            for c, v in truth["conditions"].items()},
+                              "truth": str(args.out / "truth.json")}))
+            return 0
         if args.command in ("observe", "metrics"):
             from .analysis import run_command
             return run_command(args)

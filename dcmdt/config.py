@@ -26,11 +26,12 @@ class ConfigError(ValueError):
     """An invalid configuration value or CLI argument; raised before any simulation starts."""
 
 
-def _deep_merge(base: dict, override: Mapping) -> dict:
+def merge_overrides(base: dict, override: Mapping) -> dict:
+    """Nested override dictionaries merged (copies), override over base."""
     out = copy.deepcopy(base)
     for key, value in override.items():
         if isinstance(value, Mapping) and isinstance(out.get(key), dict):
-            out[key] = _deep_merge(out[key], value)
+            out[key] = merge_overrides(out[key], value)
         else:
             out[key] = copy.deepcopy(value)
     return out
@@ -63,7 +64,7 @@ def load_config(profile: str = "quick", overrides: Mapping | None = None,
         raise ConfigError(f"profile {profile!r} does not exist; allowed: one of {list(PROFILES)}")
     base = yaml.safe_load((config_path or CONFIG_DIR / "config.yaml").read_text())
     prof = yaml.safe_load((CONFIG_DIR / "profiles" / f"{profile}.yaml").read_text()) or {}
-    cfg = _deep_merge(_deep_merge(base, prof), overrides or {})
+    cfg = merge_overrides(merge_overrides(base, prof), overrides or {})
     cfg["profile"] = profile
     validate_config(cfg)
     return cfg
@@ -263,6 +264,19 @@ def geometry_params(cfg: Mapping) -> GeometryParams:
     g = dict(cfg["geometry"])
     g["fixed_row_indices"] = tuple(g["fixed_row_indices"])
     return GeometryParams(**g)
+
+
+def set_override(text: str) -> dict:
+    """`--set a.b.c=VALUE` -> {"a": {"b": {"c": VALUE}}}, VALUE parsed as YAML."""
+    import yaml
+    key, sep, value = text.partition("=")
+    if not sep or not key or any(not part for part in key.split(".")):
+        raise ConfigError(f"argument --set has value {text!r}; allowed: KEY=VALUE with a dotted "
+                          "config key, e.g. numerics.paper.c0_m_s=0.3")
+    tree: dict = yaml.safe_load(value)
+    for part in reversed(key.split(".")):
+        tree = {part: tree}
+    return tree
 
 
 # The segment drive is refreshed about every DRIVE_REFRESH_S (dcmdt.lammps_input).

@@ -253,6 +253,6 @@ def pipe_params(fluid: str, spacing_m: float = 0.002, overrides: dict | None = N
                 {"morris_viscosity_pa_s": PIPE_MORRIS_2MM, "morris_effective_pa_s": PIPE_EFFECTIVE_2MM}
                 if math.isclose(spacing_m, 0.002) else
                 {"morris_viscosity_pa_s": None, "morris_effective_pa_s": None})}}
-    from .config import _deep_merge
-    p = resolve(load_config("quick", _deep_merge(base, overrides or {})))
+    from .config import merge_overrides
+    p = resolve(load_config("quick", merge_overrides(base, overrides or {})))
     return calibrate(p)

@@ -11,7 +11,7 @@ import pytest
 
 from dcmdt import geometry as geo
 from dcmdt import lammps_input as li
-from dcmdt.cli import _merge
+from dcmdt.config import merge_overrides as _merge
 from dcmdt.config import ConfigError, load_config, motility_preset, resolve
 from dcmdt.effects import EffectError, effect_override
 from dcmdt.motility import schedule_for

@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 from dcmdt import trajectory
-from dcmdt.cli import _merge
+from dcmdt.config import merge_overrides as _merge
 from dcmdt.config import load_config, resolve
 from dcmdt.effects import effect_override
 from dcmdt.trajectory import read_dump
