@@ -4,6 +4,7 @@
 #   snakemake --cores 2 --config profile=test    # a few minutes; what the tests run
 #   snakemake --cores 2 regress                  # compare with tests/golden/<profile>/
 #   snakemake --cores 2 synthetic                # regenerate data_synthetic/<profile>/ (truth runs)
+#   snakemake --cores 2 discover                 # dcmdt discover on every data_synthetic/ set
 #
 # The configuration is dcmdt's own (config/config.yaml + config/profiles/<profile>.yaml),
 # validated against config/schema.yaml before any job; `--config KEY=VALUE` overrides keys.
@@ -18,6 +19,7 @@ include: "workflow/rules/simulate.smk"
 include: "workflow/rules/observe.smk"
 include: "workflow/rules/analyse.smk"
 include: "workflow/rules/report.smk"
+include: "workflow/rules/discover.smk"
 
 
 rule all:

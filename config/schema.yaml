@@ -4,6 +4,13 @@ type: object
 additionalProperties: false
 required: [geometry, fluid, membrane, motility, numerics, effects, resolution, run]
 definitions:
+  candidate:
+    type: object
+    additionalProperties: false
+    required: [probe, bounds]
+    properties:
+      probe: {type: number, not: {const: 0}}
+      bounds: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
   resources:
     type: object
     additionalProperties: false
@@ -185,6 +192,33 @@ properties:
       seed: {type: integer, minimum: 0}
       initial_jitter_over_spacing: {type: number, minimum: 0, maximum: 0.2}
   profile: {enum: [test, quick, paper]}
+  discovery:
+    type: object
+    additionalProperties: false
+    required: [duration_s, candidates, rheology_reference_shear_s, bic_threshold, confound_chi2,
+               floor_fraction, calibration_runs, seed_offset_replicate]
+    properties:
+      duration_s: {oneOf: [{type: number, exclusiveMinimum: 0}, {type: "null"}]}
+      candidates:
+        type: object
+        additionalProperties: false
+        required: [rheology, timing_offset_s, occlusion_scale, segment_irregularity, tilt_deg,
+                   membrane_stiffness_scale, fill_error, mri_background_offset]
+        properties:
+          rheology: {$ref: "#/definitions/candidate"}
+          timing_offset_s: {$ref: "#/definitions/candidate"}
+          occlusion_scale: {$ref: "#/definitions/candidate"}
+          segment_irregularity: {$ref: "#/definitions/candidate"}
+          tilt_deg: {$ref: "#/definitions/candidate"}
+          membrane_stiffness_scale: {$ref: "#/definitions/candidate"}
+          fill_error: {$ref: "#/definitions/candidate"}
+          mri_background_offset: {$ref: "#/definitions/candidate"}
+      rheology_reference_shear_s: {type: number, exclusiveMinimum: 0}
+      bic_threshold: {type: number, minimum: 0}
+      confound_chi2: {type: number, minimum: 0}
+      floor_fraction: {type: number, minimum: 0, maximum: 1}
+      calibration_runs: {type: integer, minimum: 1, maximum: 2}
+      seed_offset_replicate: {type: integer, minimum: 1}
   workflow:
     type: object
     additionalProperties: false

@@ -143,11 +143,28 @@ def build_parser() -> argparse.ArgumentParser:
                     help="simulated seconds after settling (default: workflow.duration_s)")
     sy.add_argument("--segments", type=_segments, default=None,
                     help="slice positions (default: workflow.slices)")
+    sy.add_argument("--dynamic-s", type=_positive_float("--dynamic-s"), default=None,
+                    help="duration of one dynamic in s (default: the protocol's 2 s)")
+    sy.add_argument("--dynamics", type=_ranks, default=None,
+                    help="number of dynamics (default: as many as the run holds, at most 30)")
     sy.add_argument("--ranks", type=_ranks, default=1, help="MPI ranks per truth run")
     sy.add_argument("--runs", type=Path, default=None,
                     help="where the truth runs go (default: OUT/truth_runs)")
     sy.add_argument("--out", required=True, type=Path, help="the data set directory to write")
     sy.add_argument("--quiet", action="store_true")
+
+    dv = sub.add_parser("discover", help="find the missing effect behind a measurement's "
+                                         "disagreement with the twin, calibrate it, verify")
+    dv.add_argument("--measured", required=True, type=Path,
+                    help="a measured data set, or a directory of them (one per condition)")
+    dv.add_argument("--profile", choices=PROFILES, default="quick")
+    dv.add_argument("--out", required=True, type=Path)
+    dv.add_argument("--runs", type=Path, default=None,
+                    help="simulation directory (default OUT/runs); complete runs there are "
+                         "reused, e.g. the signatures shared by data sets of one condition")
+    dv.add_argument("--jobs", type=_ranks, default=None,
+                    help="simulations side by side (default: 2, or 1 on one core)")
+    dv.add_argument("--quiet", action="store_true")
 
     mt = sub.add_parser("metrics", help="flow metrics (SPEC 3) of a run or a measured data set")
     src = mt.add_mutually_exclusive_group(required=True)
@@ -170,7 +187,7 @@ def main(argv: list[str] | None = None) -> int:
             from . import synth
             chosen = synth.conditions(args.profile, args.speed, args.fluid, args.fill)
             jobs = synth.plan(args.profile, chosen, args.effect, args.seed, args.duration,
-                              args.segments)
+                              args.segments, args.dynamic_s, args.dynamics)
             from .runner import SimulationUnstable
             try:
                 truth = synth.synthesize(jobs, args.out, args.effect, args.seed, args.ranks,
@@ -181,6 +198,26 @@ def main(argv: list[str] | None = None) -> int:
             print(json.dumps({"data_sets": {c: str(args.out / v["data_set"])
                                             for c, v in truth["conditions"].items()},
                               "truth": str(args.out / "truth.json")}))
+            return 0
+        if args.command == "discover":
+            from . import discovery, measured
+            from .runner import SimulationUnstable
+            try:
+                v = discovery.discover(args.measured, args.profile, args.out, args.jobs,
+                                       quiet=args.quiet,
+                                       log=lambda m: print(m, file=sys.stderr, flush=True),
+                                       runs=args.runs)
+            except measured.MeasuredDataError as exc:
+                print(f"dcmdt: error: {exc}", file=sys.stderr)
+                return 2
+            except SimulationUnstable as exc:
+                print(f"dcmdt: simulation stopped: {exc}", file=sys.stderr)
+                return 3
+            print(json.dumps({k: v[k] for k in ("effect", "parameters", "warning",
+                                                 "tss_before_total", "tss_after_total",
+                                                 "wall_seconds")}
+                             | {"verdict": str(args.out / "verdict.json"),
+                                "simulator_runs": v["simulator_runs"]["total"]}))
             return 0
         if args.command in ("observe", "metrics"):
             from .analysis import run_command

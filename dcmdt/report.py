@@ -47,7 +47,8 @@ DEVIATIONS = [
 def _png(fig) -> str:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
-    plt.close(fig)
+    if plt.fignum_exists(fig.number if hasattr(fig, "number") else -1):
+        plt.close(fig)
     return "<img src='data:image/png;base64," + base64.b64encode(buf.getvalue()).decode() + "'/>"
 
 

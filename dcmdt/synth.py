@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import math
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -81,7 +82,8 @@ def conditions(profile: str, speed: str | None, fluid: str | None,
 
 def plan(profile: str, chosen: list[tuple[int, Condition]], effects: list[str],
          seed: int | None, duration_s: float | None = None,
-         segments: tuple[int, ...] | None = None) -> list[TruthJob]:
+         segments: tuple[int, ...] | None = None, dynamic_s: float | None = None,
+         dynamics: int | None = None) -> list[TruthJob]:
     """Every truth run's validated config and scanner, built before anything runs."""
     model, scanner = split_effects(effects)
     base = load_config(profile)
@@ -98,11 +100,14 @@ def plan(profile: str, chosen: list[tuple[int, Condition]], effects: list[str],
             overrides = merge_overrides(overrides, effect_override(item))
         for item in wf.get("truth_set", []):
             overrides = merge_overrides(overrides, set_override(item))
-        cfg = load_config(profile, overrides)
-        resolve(cfg)                          # every derived parameter valid before any run
+        cfg = load_config(profile, overrides)   # every value valid before any run
         noise = (seed if seed is not None else wf["noise_seed"]) + index
-        protocol = observation.Protocol(seed=noise,
-                                        segments=tuple(segments or wf["slices"]), **scanner)
+        dyn = dynamic_s or observation.Protocol.dynamic_s
+        p = resolve(cfg)
+        count = dynamics or min(observation.Protocol.dynamics,
+                                int(math.floor(p.run.duration_s / dyn + 1e-9)))
+        protocol = observation.Protocol(seed=noise, segments=tuple(segments or wf["slices"]),
+                                        dynamic_s=dyn, dynamics=count, **scanner)
         jobs.append(TruthJob(c, index, cfg, protocol))
     return jobs
 

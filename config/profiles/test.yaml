@@ -18,3 +18,6 @@ workflow:
   duration_s: {slow: 12.0, fast: 8.0}   # segment 1's local contraction on either wave
   slices: [1, 2]
   response_segment: 1
+discovery:
+  duration_s: 8.0                      # fast wave: segments 1 and 2 relax and contract
+  calibration_runs: 1                  # the linear estimate, checked by one simulator run

@@ -1,0 +1,66 @@
+"""Discovery over the single-effect synthetic data sets: confusion table, false discoveries,
+parameter errors, TSS before/after, simulator runs and wall time (issue 6).
+
+    python benchmarks/discovery.py --profile test         # data_synthetic/discovery_test/*
+    python benchmarks/discovery.py --profile quick --cases data_synthetic/discovery_quick/*
+
+Prints JSON; writes reports/<profile>/discovery_benchmark.json and .html (the confusion table).
+"""
+from __future__ import annotations
+
+import argparse
+import html
+import json
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from dcmdt.discovery_bench import score  # noqa: E402
+from dcmdt.jsonio import write_json  # noqa: E402
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--profile", default="test")
+    ap.add_argument("--cases", nargs="*", type=Path, default=None)
+    ap.add_argument("--out", type=Path, default=None)
+    args = ap.parse_args()
+    cases = args.cases or sorted((ROOT / "data_synthetic" / f"discovery_{args.profile}").iterdir())
+    out = args.out or ROOT / "results" / args.profile / "discovery_bench"
+    t0 = time.time()
+    result = score(cases, args.profile, out, out / "runs",
+                   log=lambda m: print(m, file=sys.stderr, flush=True))
+    result.update(benchmark="discovery", profile=args.profile,
+                  wall_seconds=round(time.time() - t0, 1))
+    rep = ROOT / "reports" / args.profile
+    write_json(rep / "discovery_benchmark.json", result)
+    labels = list(result["confusion"])
+    rows = "".join(f"<tr><th>{html.escape(t)}</th>"
+                   + "".join(f"<td>{result['confusion'][t][n]}</td>" for n in labels) + "</tr>"
+                   for t in labels)
+    cases_rows = "".join(
+        "<tr>" + "".join(f"<td>{html.escape(str(r[k]))}</td>" for k in
+                         ("case", "true_effect", "true_theta", "named", "theta", "tss_before",
+                          "tss_after", "tss_reduction", "simulator_runs", "wall_seconds"))
+        + "</tr>" for r in result["cases"])
+    (rep / "discovery_benchmark.html").write_text(
+        "<html><head><meta charset='utf-8'><title>dcmdt discovery benchmark</title></head><body>"
+        f"<h1>Discovery benchmark ({html.escape(args.profile)})</h1>"
+        f"<p>{result['correct']} of {result['total']} named correctly; false-discovery rate on "
+        f"{result['null_cases']} null cases: {result['false_discovery_rate']}; "
+        f"{result['wall_seconds']} s.</p>"
+        "<h2>Confusion table (rows: true effect, columns: named effect)</h2><table border=1>"
+        "<tr><th></th>" + "".join(f"<th>{html.escape(n)}</th>" for n in labels) + "</tr>"
+        + rows + "</table><h2>Cases</h2><table border=1><tr>"
+        + "".join(f"<th>{k}</th>" for k in ("case", "true", "true theta", "named", "theta",
+                                            "TSS before", "TSS after", "reduction", "runs",
+                                            "wall s"))
+        + "</tr>" + cases_rows + "</table></body></html>")
+    print(json.dumps(result, indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,569 @@
+"""Discrepancy discovery (SPEC 4, issue 6): where the twin and a measurement disagree, which
+missing effect explains it, its calibrated size, and how much of the gap it closes.
+
+Method (docs/discovery.md):
+1. Observables, per condition, slice and dynamic, from the measured maps and from the twin seen
+   by the same scanner (noise off): ROI-mean velocity, wetted area, bottom-wall shear rate.
+2. Noise: a replicate baseline (another seed of the perturbed start) measures the twin's own
+   chaotic spread; sigma^2 = replicate spread + scanner noise + a model-form floor.
+3. Signatures: one run per candidate at its probe magnitude, with the baseline's seed (common
+   random numbers), s_k = (y_k - y_0) / probe; the MRI background offset is analytic.
+4. Selection on the calibration dynamics (even-numbered): the standardised residual projected on
+   each signature (1 parameter), chi^2 and BIC against the no-effect model; the winner must lower
+   BIC by `bic_threshold`, else the verdict is "none". Candidates within `confound_chi2` of the
+   winner are reported as not told apart.
+5. Calibration with the real simulator: a run at the linear estimate, then (if needed) a run at
+   the minimum of the parabola of chi^2 through the baseline, the probe and that run.
+6. Verification on the held-out dynamics (odd-numbered): TSS and chi^2 before and after.
+"""
+from __future__ import annotations
+
+import math
+import os
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import measured, metrics, observation
+from .config import ConfigError, load_config, merge_overrides, resolve
+from .effects import effect_override
+from .jsonio import write_json
+
+OBSERVABLES = ("mean_velocity_cm_s", "wetted_area_cm2", "bottom_wall_shear_rate_s")
+PHASES = ("before", "during", "after")          # local contraction of the slice's segment
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One missing effect of the library: theta = 0 is the baseline twin."""
+    name: str
+    probe: float
+    bounds: tuple[float, float]
+
+    @property
+    def scanner(self) -> bool:
+        return self.name == "mri_background_offset"
+
+    def effects(self, theta: float, eta_newtonian: float, gamma_ref: float,
+                segments: int) -> list[str]:
+        """`--effect` items of the twin with this candidate at theta."""
+        t = float(theta)
+        if self.name == "rheology":
+            return ["rheology=power_law", f"rheology.n={1.0 - t:.6g}",
+                    f"rheology.K={eta_newtonian * gamma_ref ** t:.6g}"]
+        if self.name in ("occlusion_scale", "membrane_stiffness_scale"):
+            return [f"{self.name}={1.0 + t:.6g}"]
+        if self.name == "segment_irregularity":
+            return ["segment_irregularity=" + ",".join(
+                f"{1.0 + t if k % 2 else 1.0 - t:.6g}" for k in range(1, segments + 1))]
+        if self.scanner:
+            return []
+        return [f"{self.name}={t:.6g}"]
+
+    def parameters(self, theta: float, eta_newtonian: float, gamma_ref: float) -> dict:
+        """The calibrated parameter in the extension's own terms."""
+        t = float(theta)
+        if self.name == "rheology":
+            return {"rheology.n": round(1.0 - t, 5),
+                    "rheology.K": round(eta_newtonian * gamma_ref ** t, 6),
+                    "theta": round(t, 5)}
+        if self.name in ("occlusion_scale", "membrane_stiffness_scale"):
+            return {self.name: round(1.0 + t, 5), "theta": round(t, 5)}
+        if self.name == "segment_irregularity":
+            return {"odd_segment_factor": round(1.0 + t, 5),
+                    "even_segment_factor": round(1.0 - t, 5), "theta": round(t, 5)}
+        return {self.name if not self.scanner else "mri_background_offset_cm_s": round(t, 5),
+                "theta": round(t, 5)}
+
+
+def candidates(cfg: dict) -> list[Candidate]:
+    return [Candidate(name, float(c["probe"]), (float(c["bounds"][0]), float(c["bounds"][1])))
+            for name, c in cfg["discovery"]["candidates"].items()]
+
+
+def condition_overrides(condition: dict, cfg: dict) -> dict:
+    """Config overrides of a measured condition: its named wave when the speed matches the
+    config's, else a custom wave of the measured speed."""
+    name, v = condition["speed"], condition.get("speed_cm_s")
+    over = {"run": {"fluid": condition["fluid"], "fill": float(condition["fill"])}}
+    known = cfg["motility"]["speed_m_s"].get(name)
+    if v is None or (known is not None and abs(known * 100 - v) < 1e-9):
+        over["run"]["speed"] = name
+    else:
+        custom = f"{v:g}cm_s"
+        over["run"]["speed"] = custom
+        over["motility"] = {"speed_m_s": {custom: v / 100.0}}
+    return over
+
+
+def load_data_sets(path: Path) -> list[measured.MeasuredDataSet]:
+    """One data set (a directory with manifest.json) or a directory of them."""
+    path = Path(path)
+    if (path / "manifest.json").exists():
+        return [measured.load(path)]
+    if not path.is_dir():
+        raise measured.MeasuredDataError(f"{path}: no such data set directory")
+    found = sorted(d for d in path.iterdir() if (d / "manifest.json").exists())
+    if not found:
+        raise measured.MeasuredDataError(f"{path}: holds no data set (no manifest.json in it or "
+                                         "in its subdirectories)")
+    return [measured.load(d) for d in found]
+
+
+def twin_protocol(ds: measured.MeasuredDataSet, n_dynamics: int) -> observation.Protocol:
+    """The measurement's scanner, noise off, for the first `n_dynamics` dynamics."""
+    pr = ds.protocol
+    dyn = float(pr["dynamic_duration_s"])
+    return observation.Protocol(
+        segments=tuple(sorted(ds.slices)), slice_thickness_m=pr["slice_thickness_mm"] / 1000.0,
+        voxel_m=ds.voxel_m, matrix=int(pr["matrix"][0]), dynamic_s=dyn, dynamics=n_dynamics,
+        first_dynamic_start_s=float(ds.dynamic_times_s[0]) - dyn / 2,
+        venc_cm_s=float(pr["venc_cm_s"]), noise=False)
+
+
+def _observables(velocity: dict, roi: dict, voxel_m: float, times) -> dict[str, np.ndarray]:
+    """Arrays (slices, dynamics) of each observable; the voxel maps ride along for the map."""
+    segs = sorted(velocity)
+    out = {k: np.zeros((len(segs), len(times))) for k in OBSERVABLES}
+    for i, seg in enumerate(segs):
+        rows = metrics.map_metrics(velocity[seg][: len(times)].astype(float),
+                                   roi[seg][: len(times)], voxel_m, np.asarray(times), seg, "x")
+        for d, r in enumerate(rows):
+            out["mean_velocity_cm_s"][i, d] = r["mean_velocity_cm_s"]
+            out["wetted_area_cm2"][i, d] = r["samples"] * (voxel_m * 100) ** 2
+            out["bottom_wall_shear_rate_s"][i, d] = r["bottom_wall_shear_rate_s"]
+    return out
+
+
+@dataclass
+class Observed:
+    values: dict[str, np.ndarray]           # observable -> (slices, dynamics)
+    velocity: dict[int, np.ndarray]         # segment -> (dynamics, rows, cols)
+    roi: dict[int, np.ndarray]
+
+
+def observe_measured(ds: measured.MeasuredDataSet, n: int) -> Observed:
+    vel = {s: sl.velocity_cm_s[:n] for s, sl in ds.slices.items()}
+    roi = {s: sl.roi[:n] for s, sl in ds.slices.items()}
+    return Observed(_observables(vel, roi, ds.voxel_m, ds.dynamic_times_s[:n]), vel, roi)
+
+
+def observe_twin(run_dir: Path, protocol: observation.Protocol) -> Observed:
+    images = observation.observe_run(run_dir, protocol)
+    vel = {s: np.where(im["roi"], im["velocity_cm_s"].astype(float), np.nan)
+           for s, im in images.items()}
+    roi = {s: im["roi"] for s, im in images.items()}
+    return Observed(_observables(vel, roi, protocol.voxel_m, protocol.dynamic_times_s()), vel, roi)
+
+
+_LOCKS: dict[str, threading.Lock] = {}
+_LOCKS_GUARD = threading.Lock()
+
+
+def _lock_for(path: Path) -> threading.Lock:
+    with _LOCKS_GUARD:
+        return _LOCKS.setdefault(str(Path(path).resolve()), threading.Lock())
+
+
+class Simulator:
+    """The real twin for one condition: named runs (reused when complete, resumed when not),
+    two at a time on two cores."""
+
+    def __init__(self, profile: str, condition: dict, duration_s: float, runs_dir: Path,
+                 seed: int | None = None, jobs: int = 2, quiet: bool = True):
+        self.profile, self.condition, self.duration = profile, condition, duration_s
+        self.runs_dir, self.jobs, self.quiet = Path(runs_dir), max(1, jobs), quiet
+        base = load_config(profile)
+        self.base_overrides = merge_overrides(condition_overrides(condition, base),
+                                              {"run": {"duration_s": float(duration_s)}})
+        cfg = load_config(profile, self.base_overrides)
+        self.seed = int(cfg["run"]["seed"] if seed is None else seed)
+        p = resolve(cfg)
+        self.eta_newtonian = p.fluid.viscosity_pa_s
+        self.segments = p.geometry.segments
+        self.runs: list[str] = []          # simulated by this call
+        self.used: set[str] = set()        # every run the verdict rests on
+
+    def config(self, effects: list[str], seed: int) -> dict:
+        over = merge_overrides(self.base_overrides, {"run": {"seed": int(seed)}})
+        for item in effects:
+            over = merge_overrides(over, effect_override(item))
+        cfg = load_config(self.profile, over)
+        resolve(cfg)
+        return cfg
+
+    def run(self, named: dict[str, tuple[list[str], int]]) -> dict[str, Path]:
+        """Run every named (effects, seed); configs are validated before any run starts."""
+        from .runner import simulate
+        import json
+        cfgs = {name: self.config(eff, seed) for name, (eff, seed) in named.items()}
+
+        def one(name: str) -> Path:
+            out = self.runs_dir / name
+            with _lock_for(out):                # discoveries side by side may want one run
+                return _one(name, out)
+
+        def _one(name: str, out: Path) -> Path:
+            status = json.loads((out / "run.json").read_text()) if (out / "run.json").exists() else None
+            if status is None or status.get("status") != "complete":
+                simulate(resolve(cfgs[name]), cfgs[name], out, ranks=1,
+                         resume=status is not None, quiet=self.quiet)
+                self.runs.append(name)
+            self.used.add(name)
+            return out
+        with ThreadPoolExecutor(max_workers=self.jobs) as pool:
+            return dict(zip(cfgs, pool.map(one, cfgs)))
+
+
+def _split(n_dyn: int) -> tuple[np.ndarray, np.ndarray]:
+    idx = np.arange(n_dyn)
+    return idx % 2 == 0, idx % 2 == 1            # calibration, held-out
+
+
+def _stack(values: dict[str, np.ndarray], mask: np.ndarray) -> np.ndarray:
+    return np.concatenate([values[k][:, mask].ravel() for k in OBSERVABLES])
+
+
+def _sigma(base: Observed, rep: Observed, noise_std_cm_s: float, n_roi: dict[str, np.ndarray],
+           floor: float) -> dict[str, np.ndarray]:
+    """Per-observable sigma of a twin-vs-measurement difference: the replicate spread (two
+    independent starts differ like twin and truth), the scanner's noise, the model-form floor."""
+    sig = {}
+    for k in OBSERVABLES:
+        d = rep.values[k] - base.values[k]
+        chaos = np.nanmean(d ** 2)
+        rms = np.sqrt(np.nanmean(base.values[k] ** 2))
+        scanner = (noise_std_cm_s ** 2 / np.maximum(n_roi[k], 1)) if k == "mean_velocity_cm_s" else 0.0
+        sig[k] = np.sqrt(chaos + scanner + (floor * rms) ** 2) * np.ones_like(base.values[k])
+    return sig
+
+
+def select(r: np.ndarray, signatures: dict[str, np.ndarray], bounds: dict[str, tuple],
+           bic_threshold: float, confound_chi2: float) -> dict:
+    """Rank the candidates on the standardised residual r (no-effect chi^2 = |r|^2)."""
+    from scipy.stats import chi2 as chi2_dist
+    n = r.size
+    chi0 = float(r @ r)
+    scores = {}
+    for name, s in signatures.items():
+        ss = float(s @ s)
+        theta = float(s @ r) / ss if ss > 0 else 0.0
+        theta = min(max(theta, bounds[name][0]), bounds[name][1])
+        res = r - theta * s
+        chi = float(res @ res)
+        dchi = chi0 - chi
+        scores[name] = {"theta_linear": round(theta, 5), "chi2": round(chi, 3),
+                        "delta_chi2": round(dchi, 3),
+                        "delta_bic": round(dchi - math.log(n), 3),
+                        "p_likelihood_ratio": float(chi2_dist.sf(max(dchi, 0.0), 1)),
+                        "signature_norm": round(math.sqrt(ss), 4)}
+    ranked = sorted(scores, key=lambda k: scores[k]["chi2"])
+    best = ranked[0]
+    named = scores[best]["delta_bic"] >= bic_threshold
+    confounded = [k for k in ranked[1:] if scores[k]["chi2"] - scores[best]["chi2"] < confound_chi2
+                  and scores[k]["delta_bic"] >= bic_threshold] if named else []
+    names = list(signatures)
+    cos = {}
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            na, nb = np.linalg.norm(signatures[a]), np.linalg.norm(signatures[b])
+            if na > 0 and nb > 0:
+                cos[f"{a}|{b}"] = round(float(signatures[a] @ signatures[b] / (na * nb)), 3)
+    return {"n_observations": n, "chi2_no_effect": round(chi0, 3), "scores": scores,
+            "ranking": ranked, "effect": best if named else "none", "confounded_with": confounded,
+            "signature_cosine": cos}
+
+
+def _parabola_minimum(points: list[tuple[float, float]], bounds: tuple[float, float]) -> float | None:
+    """theta minimising the parabola through three (theta, chi2) points, within the bounds and
+    the points' span widened by half of it."""
+    (a, fa), (b, fb), (c, fc) = sorted(points)
+    den = (b - a) * (fb - fc) - (b - c) * (fb - fa)
+    if abs(den) < 1e-300:
+        return None
+    num = (b - a) ** 2 * (fb - fc) - (b - c) ** 2 * (fb - fa)
+    t = b - 0.5 * num / den
+    curv = fa / ((a - b) * (a - c)) + fb / ((b - a) * (b - c)) + fc / ((c - a) * (c - b))
+    if curv <= 0:
+        return None
+    span = c - a
+    return float(min(max(t, a - span / 2, bounds[0]), c + span / 2, bounds[1]))
+
+
+def _phase_of(schedule, seg: int, t: float) -> str:
+    ev = schedule.events(seg)
+    if t < ev["contract_start_s"]:
+        return "before"
+    return "during" if t < ev["released_s"] else "after"
+
+
+def disagreement(meas: Observed, base: Observed, sigma: dict, segs: list[int], times,
+                 schedule, condition: str) -> list[dict]:
+    """Where twin and measurement disagree, by segment, phase, observable and slice region:
+    chi2 per degree of freedom of the standardised residual; flagged beyond p < 0.01."""
+    from scipy.stats import chi2 as chi2_dist
+    rows = []
+    for i, seg in enumerate(segs):
+        phase = np.array([_phase_of(schedule, seg, t) for t in times])
+        for ph in PHASES:
+            m = phase == ph
+            if not m.any():
+                continue
+            for k in OBSERVABLES:
+                z = (meas.values[k][i, m] - base.values[k][i, m]) / sigma[k][i, m]
+                dof = int(np.isfinite(z).sum())
+                c = float(np.nansum(z ** 2))
+                rows.append({"condition": condition, "segment": seg, "phase": ph,
+                             "observable": k, "region": "slice", "n": dof,
+                             "mean_residual": round(float(np.nanmean(meas.values[k][i, m]
+                                                                     - base.values[k][i, m])), 5),
+                             "chi2_per_dof": round(c / max(dof, 1), 3),
+                             "flagged": bool(dof and chi2_dist.sf(c, dof) < 0.01)})
+            # regions of the slice: the velocity residual in the bottom-wall layer, the lower and
+            # the upper half of the wetted lumen (voxels wetted in both)
+            both = meas.roi[seg][m] & base.roi[seg][m]
+            diff = np.where(both, meas.velocity[seg][m] - base.velocity[seg][m], np.nan)
+            rows_idx = np.arange(both.shape[-2])[None, :, None]
+            centre = np.nanmean(np.where(both, rows_idx, np.nan), axis=(1, 2), keepdims=True)
+            regions = {"bottom_wall_layer": metrics.bottom_layer(both),
+                       "lower_half": both & (rows_idx >= centre),
+                       "upper_half": both & (rows_idx < centre)}
+            s = float(np.nanmean(sigma["mean_velocity_cm_s"][i, m]))
+            for name, mask in regions.items():
+                per_dyn = np.array([np.nanmean(diff[d][mask[d]]) if mask[d].any() else np.nan
+                                    for d in range(diff.shape[0])])
+                z = per_dyn / s
+                dof = int(np.isfinite(z).sum())
+                c = float(np.nansum(z ** 2))
+                rows.append({"condition": condition, "segment": seg, "phase": ph,
+                             "observable": "mean_velocity_cm_s", "region": name, "n": dof,
+                             "mean_residual": round(float(np.nanmean(per_dyn)), 5) if dof else None,
+                             "chi2_per_dof": round(c / max(dof, 1), 3),
+                             "flagged": bool(dof and chi2_dist.sf(c, dof) < 0.01)})
+    return rows
+
+
+@dataclass
+class ConditionState:
+    ds: measured.MeasuredDataSet
+    name: str
+    sim: Simulator
+    protocol: observation.Protocol
+    meas: Observed
+    base: Observed
+    rep: Observed
+    sigma: dict
+    sig_runs: dict                 # candidate -> Observed at probe
+
+
+def _condition_name(c: dict) -> str:
+    return f"{c['speed']}_{c['fluid']}_fill{float(c['fill']):g}"
+
+
+def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
+             quiet: bool = True, log=print, runs: Path | None = None) -> dict:
+    """`dcmdt discover`: the verdict (written to OUT/verdict.json with OUT/discovery.html).
+    Simulations go to `runs` (default OUT/runs), one directory per condition; complete runs
+    there are reused, so discoveries of several data sets of one condition share the baseline,
+    replicate and signature runs."""
+    t0 = time.time()
+    out = Path(out)
+    runs_root = Path(runs) if runs is not None else out / "runs"
+    sets = load_data_sets(data)
+    cfg = load_config(profile)
+    dc = cfg["discovery"]
+    cands = {c.name: c for c in candidates(cfg)}
+    gamma_ref = float(dc["rheology_reference_shear_s"])
+    jobs = jobs or min(2, os.cpu_count() or 1)
+    states: list[ConditionState] = []
+    for ds in sets:
+        name = _condition_name(ds.condition)
+        dyn = float(ds.protocol["dynamic_duration_s"])
+        ends = ds.dynamic_times_s + dyn / 2
+        horizon = dc["duration_s"] if dc["duration_s"] is not None else float(ends[-1])
+        n = int((ends <= horizon + 1e-9).sum())
+        if n < 4:
+            raise ConfigError(f"config key 'discovery.duration_s' has value {dc['duration_s']!r}; "
+                              f"allowed: long enough for 4 of the measurement's dynamics "
+                              f"(they end at {ends[:4].tolist()} s)")
+        duration = float(math.ceil(ends[n - 1] / 0.25) * 0.25)
+        sim = Simulator(profile, ds.condition, duration, runs_root / name, jobs=jobs, quiet=quiet)
+        protocol = twin_protocol(ds, n)
+        named = {"baseline": ([], sim.seed),
+                 "replicate": ([], sim.seed + int(dc["seed_offset_replicate"]))}
+        for c in cands.values():
+            if not c.scanner:
+                named[f"probe_{c.name}"] = (c.effects(c.probe, sim.eta_newtonian, gamma_ref,
+                                                      sim.segments), sim.seed)
+        log(f"dcmdt discover: {name}: {len(named)} signature runs of {duration:g} s "
+            f"({n} dynamics)")
+        dirs = sim.run(named)
+        meas = observe_measured(ds, n)
+        base = observe_twin(dirs["baseline"], protocol)
+        rep = observe_twin(dirs["replicate"], protocol)
+        n_roi = {k: meas.values["wetted_area_cm2"] / (ds.voxel_m * 100) ** 2 for k in OBSERVABLES}
+        # the scanner's documented voxel noise (SPEC 2; a protocol sheet does not carry it)
+        sigma = _sigma(base, rep, observation.Protocol.noise_std_cm_s, n_roi, dc["floor_fraction"])
+        sig_runs = {c: observe_twin(dirs[f"probe_{c}"], protocol) for c in cands
+                    if not cands[c].scanner}
+        states.append(ConditionState(ds, name, sim, protocol, meas, base, rep, sigma, sig_runs))
+
+    def vectors(mask_of, twin_of):
+        """Standardised residual of every condition stacked (measurement - twin)."""
+        return np.concatenate([
+            _stack({k: (st.meas.values[k] - twin_of(st).values[k]) / st.sigma[k]
+                    for k in OBSERVABLES}, mask_of(st)) for st in states])
+
+    cal = lambda st: _split(st.meas.values[OBSERVABLES[0]].shape[1])[0]
+    held = lambda st: _split(st.meas.values[OBSERVABLES[0]].shape[1])[1]
+    r = vectors(cal, lambda st: st.base)
+    signatures = {}
+    for name, c in cands.items():
+        parts = []
+        for st in states:
+            if c.scanner:
+                vals = {k: (np.where(np.isfinite(st.base.values[k]), 1.0, 0.0)
+                            if k == "mean_velocity_cm_s" else np.zeros_like(st.base.values[k]))
+                        / st.sigma[k] for k in OBSERVABLES}
+            else:
+                vals = {k: (st.sig_runs[name].values[k] - st.base.values[k]) / (c.probe * st.sigma[k])
+                        for k in OBSERVABLES}
+            parts.append(_stack(vals, cal(st)))
+        signatures[name] = np.nan_to_num(np.concatenate(parts))
+    r = np.nan_to_num(r)
+    sel = select(r, signatures, {k: c.bounds for k, c in cands.items()}, dc["bic_threshold"],
+                 dc["confound_chi2"])
+    effect = sel["effect"]
+    calibration = []
+    after_twin = {st.name: st.base for st in states}
+    theta = 0.0
+    if effect != "none":
+        c = cands[effect]
+        theta = sel["scores"][effect]["theta_linear"]
+        if c.scanner:
+            after_twin = {st.name: _offset(st.base, theta) for st in states}
+            calibration.append({"theta": theta, "chi2": sel["scores"][effect]["chi2"],
+                                "source": "analytic (scanner offset)"})
+        else:
+            def real(th: float, tag: str) -> tuple[float, dict]:
+                obs = {}
+                for st in states:
+                    d = st.sim.run({tag: (c.effects(th, st.sim.eta_newtonian, gamma_ref,
+                                                   st.sim.segments), st.sim.seed)})[tag]
+                    obs[st.name] = observe_twin(d, st.protocol)
+                rr = np.nan_to_num(vectors(cal, lambda st: obs[st.name]))
+                return float(rr @ rr), obs
+            chi1, obs1 = real(theta, f"calibrate_{effect}_{theta:+.5f}")
+            calibration.append({"theta": theta, "chi2": round(chi1, 3), "source": "simulator"})
+            probe_r = np.nan_to_num(vectors(cal, lambda st: st.sig_runs[effect]))
+            chi_probe = float(probe_r @ probe_r)
+            calibration.append({"theta": c.probe, "chi2": round(chi_probe, 3),
+                                "source": "simulator (the signature run)"})
+            best = min([(chi1, theta, obs1),
+                        (chi_probe, c.probe, {st.name: st.sig_runs[effect] for st in states})],
+                       key=lambda b: b[0])
+            if dc["calibration_runs"] >= 2:
+                pts = [(0.0, sel["chi2_no_effect"]), (theta, chi1), (c.probe, chi_probe)]
+                if len({round(p[0], 9) for p in pts}) == 3:
+                    t2 = _parabola_minimum(pts, c.bounds)
+                    if t2 is not None and abs(t2 - theta) > 0.05 * max(abs(theta), abs(c.probe)):
+                        chi2_, obs2 = real(t2, f"calibrate_{effect}_{t2:+.5f}")
+                        calibration.append({"theta": round(t2, 5), "chi2": round(chi2_, 3),
+                                            "source": "simulator (parabola)"})
+                        if chi2_ < best[0]:
+                            best = (chi2_, t2, obs2)
+                calibration.append({"points": [(round(a, 5), round(b, 3)) for a, b in pts]})
+            _, theta, obs = best
+            after_twin = obs
+    # verification on held-out dynamics
+    per_segment = []
+    tss_before, tss_after = {}, {}
+    for st in states:
+        h = held(st)
+        segs = sorted(st.ds.slices)
+        aft = after_twin[st.name]
+        for i, seg in enumerate(segs):
+            key = f"{st.name}/seg{seg}"
+            v_m = st.meas.values["mean_velocity_cm_s"][i, h]
+            b = float(np.nansum((st.base.values["mean_velocity_cm_s"][i, h] - v_m) ** 2))
+            a = float(np.nansum((aft.values["mean_velocity_cm_s"][i, h] - v_m) ** 2))
+            zb = np.concatenate([((st.meas.values[k] - st.base.values[k]) / st.sigma[k])[i, h]
+                                 for k in OBSERVABLES])
+            za = np.concatenate([((st.meas.values[k] - aft.values[k]) / st.sigma[k])[i, h]
+                                 for k in OBSERVABLES])
+            tss_before[key], tss_after[key] = round(b, 6), round(a, 6)
+            per_segment.append({"condition": st.name, "segment": seg,
+                                "tss_before": round(b, 6), "tss_after": round(a, 6),
+                                "chi2_before": round(float(np.nansum(zb ** 2)), 3),
+                                "chi2_after": round(float(np.nansum(za ** 2)), 3),
+                                "n_held_out": int(np.isfinite(zb).sum())})
+    dis = []
+    from .motility import schedule_for
+    for st in states:
+        sp = resolve(st.sim.config([], st.sim.seed))
+        dis += disagreement(st.meas, st.base, st.sigma, sorted(st.ds.slices),
+                            st.protocol.dynamic_times_s(), schedule_for(sp.motility, sp.geometry),
+                            st.name)
+    c = cands.get(effect)
+    warning = None
+    if sel["confounded_with"]:
+        warning = (f"{effect} and {', '.join(sel['confounded_with'])} explain the residual "
+                   f"about equally well (chi2 within {dc['confound_chi2']}): they cannot be told "
+                   "apart with these data")
+    from .runner import code_provenance
+    verdict = {
+        "effect": effect,
+        "parameters": c.parameters(theta, states[0].sim.eta_newtonian, gamma_ref) if c else {},
+        "scores": sel["scores"], "ranking": sel["ranking"],
+        "chi2_no_effect_calibration": sel["chi2_no_effect"],
+        "n_observations_calibration": sel["n_observations"],
+        "confounded_with": sel["confounded_with"], "warning": warning,
+        "signature_cosine": sel["signature_cosine"], "calibration": calibration,
+        "tss_before": tss_before, "tss_after": tss_after,
+        "tss_before_total": round(sum(tss_before.values()), 6),
+        "tss_after_total": round(sum(tss_after.values()), 6),
+        "chi2_before_held_out": round(sum(s["chi2_before"] for s in per_segment), 3),
+        "chi2_after_held_out": round(sum(s["chi2_after"] for s in per_segment), 3),
+        "per_segment": per_segment, "disagreement": dis,
+        "conditions": [st.name for st in states],
+        "sigma": {st.name: {k: round(float(np.nanmean(st.sigma[k])), 6) for k in OBSERVABLES}
+                  for st in states},
+        "simulator_runs": {"total": sum(len(st.sim.used) for st in states),
+                           "run_this_call": sum(len(st.sim.runs) for st in states),
+                           "names": {st.name: sorted(st.sim.used) for st in states},
+                           "directory": str(runs_root)},
+        "method": {"observables": list(OBSERVABLES), "calibration_dynamics": "even-numbered",
+                   "held_out_dynamics": "odd-numbered", "bic_threshold": dc["bic_threshold"],
+                   "floor_fraction": dc["floor_fraction"], "rheology_reference_shear_s": gamma_ref,
+                   "duration_s": {st.name: st.sim.duration for st in states}},
+        "data": str(Path(data).resolve()), "profile": profile, **code_provenance(),
+        "wall_seconds": round(time.time() - t0, 1)}
+    write_json(out / "verdict.json", verdict)
+    from .discovery_report import write_page
+    write_page(out / "discovery.html", verdict, states, after_twin)
+    return verdict
+
+
+def _offset(obs: Observed, c: float) -> Observed:
+    vel = {s: v + c for s, v in obs.velocity.items()}
+    values = dict(obs.values)
+    values["mean_velocity_cm_s"] = obs.values["mean_velocity_cm_s"] + c
+    return Observed(values, vel, obs.roi)
+
+
+def summary(verdict_paths: list[Path]) -> dict:
+    """The verdicts of several data sets side by side (the `discover` target)."""
+    import json
+    rows = []
+    for p in verdict_paths:
+        v = json.loads(Path(p).read_text())
+        rows.append({"data_set": v["data"], "effect": v["effect"], "parameters": v["parameters"],
+                     "warning": v["warning"], "tss_before": v["tss_before_total"],
+                     "tss_after": v["tss_after_total"],
+                     "simulator_runs": v["simulator_runs"]["total"],
+                     "wall_seconds": v["wall_seconds"], "verdict": str(p)})
+    return {"verdicts": rows}

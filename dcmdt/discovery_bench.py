@@ -1,0 +1,69 @@
+"""Discovery over a set of synthetic data sets with known truth: the confusion table (true
+effect x named effect), parameter errors, TSS reductions, false discoveries (issue 6).
+
+Used by `benchmarks/discovery.py` and the discovery tests. The truth is read here, from each
+case's truth.json, only to score the verdicts; `dcmdt.discovery.discover` never sees it.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from . import discovery
+
+# truth effect (public --effect name) -> discovery candidate
+TRUTH_TO_CANDIDATE = {"rheology": "rheology", "timing_offset_s": "timing_offset_s",
+                      "occlusion_scale": "occlusion_scale", "tilt_deg": "tilt_deg",
+                      "segment_irregularity": "segment_irregularity",
+                      "membrane_stiffness_scale": "membrane_stiffness_scale",
+                      "fill_error": "fill_error", "mri_background_offset": "mri_background_offset"}
+
+
+def truth_of(case_dir: Path, gamma_ref: float = 27.0) -> dict:
+    """The hidden effect of a case and its parameter theta in the candidate's terms."""
+    t = json.loads((Path(case_dir) / "truth.json").read_text())
+    items = dict(e.split("=", 1) for e in t["effects"])
+    if not items:
+        return {"effect": "none", "theta": 0.0}
+    if "rheology" in items:
+        return {"effect": "rheology", "theta": 1.0 - float(items.get("rheology.n", "nan"))}
+    (name, value), = items.items()
+    theta = float(value)
+    if name in ("occlusion_scale", "membrane_stiffness_scale"):
+        theta -= 1.0
+    return {"effect": TRUTH_TO_CANDIDATE[name], "theta": theta}
+
+
+def score(cases: list[Path], profile: str, out: Path, runs: Path, log=print,
+          jobs: int = 2) -> dict:
+    """Discover every case (sharing `runs`), score against the truth. The first case makes the
+    shared runs (two at a time); the others then run side by side, one simulation each."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    def verdict(case: Path, j: int) -> dict:
+        return discovery.discover(case, profile, Path(out) / case.name, runs=runs, log=log, jobs=j)
+    verdicts = {cases[0]: verdict(cases[0], jobs)} if cases else {}
+    with ThreadPoolExecutor(max_workers=jobs) as pool:
+        verdicts.update(zip(cases[1:], pool.map(lambda c: verdict(c, 1), cases[1:])))
+    rows = []
+    for case in cases:
+        truth = truth_of(case)
+        v = verdicts[case]
+        theta = v["parameters"].get("theta") if v["effect"] != "none" else None
+        before, after = v["tss_before_total"], v["tss_after_total"]
+        rows.append({"case": case.name, "true_effect": truth["effect"],
+                     "true_theta": truth["theta"], "named": v["effect"], "theta": theta,
+                     "warning": v["warning"], "tss_before": before, "tss_after": after,
+                     "tss_reduction": round(1 - after / before, 4) if before > 0 else None,
+                     "simulator_runs": v["simulator_runs"]["total"],
+                     "run_this_call": v["simulator_runs"]["run_this_call"],
+                     "wall_seconds": v["wall_seconds"]})
+    labels = sorted({r["true_effect"] for r in rows} | {r["named"] for r in rows})
+    confusion = {t: {n: sum(1 for r in rows if r["true_effect"] == t and r["named"] == n)
+                     for n in labels} for t in labels}
+    nulls = [r for r in rows if r["true_effect"] == "none"]
+    return {"cases": rows, "confusion": confusion,
+            "false_discovery_rate": (sum(r["named"] != "none" for r in nulls) / len(nulls)
+                                     if nulls else None),
+            "null_cases": len(nulls),
+            "correct": sum(r["named"] == r["true_effect"] for r in rows), "total": len(rows)}

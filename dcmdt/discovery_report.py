@@ -1,0 +1,129 @@
+"""The discovery's report page: disagreement map, candidate evidence, before/after curves."""
+from __future__ import annotations
+
+import html
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure     # no pyplot: discoveries may draw in parallel threads
+
+from .report import _png, _table
+
+
+def _figure(rows: int, cols: int, size: tuple[float, float]):
+    fig = Figure(figsize=size)
+    return fig, fig.subplots(rows, cols, squeeze=False)
+
+UNITS = {"mean_velocity_cm_s": "mean velocity (cm/s)", "wetted_area_cm2": "wetted area (cm²)",
+         "bottom_wall_shear_rate_s": "bottom-wall shear (1/s)"}
+
+
+def _map_figure(states) -> str:
+    """Per slice: the measurement minus the twin, voxel by voxel, averaged over the dynamics
+    (cm/s; grey: wetted in one of them only)."""
+    cols = sum(len(st.ds.slices) for st in states)
+    fig, axes = _figure(1, cols, (3.2 * cols, 3.2))
+    k = 0
+    for st in states:
+        for seg in sorted(st.ds.slices):
+            both = st.meas.roi[seg] & st.base.roi[seg]
+            one = (st.meas.roi[seg] ^ st.base.roi[seg]).mean(axis=0)
+            diff = np.where(both, st.meas.velocity[seg] - st.base.velocity[seg], np.nan)
+            with np.errstate(invalid="ignore"):
+                mean = np.nanmean(diff, axis=0) if both.any() else np.full(both.shape[1:], np.nan)
+            ax = axes[0, k]
+            lim = max(np.nanmax(np.abs(mean)) if np.isfinite(mean).any() else 0.1, 1e-3)
+            ax.imshow(np.where(one > 0.25, 1.0, np.nan), cmap="Greys", vmin=0, vmax=2)
+            im = ax.imshow(mean, cmap="coolwarm", vmin=-lim, vmax=lim)
+            ax.set_title(f"{st.name} seg {seg}", fontsize=8)
+            ax.set_xticks([]), ax.set_yticks([])
+            fig.colorbar(im, ax=ax, fraction=0.046, label="measured − twin (cm/s)")
+            k += 1
+    fig.tight_layout()
+    return _png(fig)
+
+
+def _scores_figure(verdict: dict) -> str:
+    names = verdict["ranking"]
+    dbic = [verdict["scores"][n]["delta_bic"] for n in names]
+    fig, axes = _figure(1, 1, (7, 3))
+    ax = axes[0, 0]
+    ax.barh(names[::-1], dbic[::-1], color=["C3" if n == verdict["effect"] else "C0"
+                                           for n in names[::-1]])
+    ax.axvline(verdict["method"]["bic_threshold"], color="k", ls="--", lw=1,
+               label="naming threshold")
+    ax.set_xlabel("BIC decrease against no effect (larger: stronger evidence)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _png(fig)
+
+
+def _curves_figure(states, after: dict) -> str:
+    rows = sum(len(st.ds.slices) for st in states)
+    obs = ("mean_velocity_cm_s", "wetted_area_cm2")
+    fig, axes = _figure(rows, len(obs), (10, 2.6 * rows))
+    r = 0
+    for st in states:
+        t = np.asarray(st.protocol.dynamic_times_s())
+        held = np.arange(t.size) % 2 == 1
+        for i, seg in enumerate(sorted(st.ds.slices)):
+            for j, k in enumerate(obs):
+                ax = axes[r, j]
+                m = st.meas.values[k][i]
+                ax.plot(t[~held], m[~held], "ko", ms=3, label="measured (calibration)")
+                ax.plot(t[held], m[held], "o", mfc="none", mec="k", ms=4,
+                        label="measured (held out)")
+                ax.plot(t, st.base.values[k][i], "C0-", label="twin before")
+                ax.plot(t, after[st.name].values[k][i], "C3-", label="twin after")
+                ax.fill_between(t, st.base.values[k][i] - 2 * st.sigma[k][i],
+                                st.base.values[k][i] + 2 * st.sigma[k][i], color="C0",
+                                alpha=0.15, label="±2σ (noise floor)")
+                ax.set_title(f"{st.name}, segment {seg}", fontsize=8)
+                ax.set_ylabel(UNITS[k], fontsize=8)
+                ax.set_xlabel("time since the wave started (s)", fontsize=8)
+            r += 1
+    axes[0, 0].legend(fontsize=6)
+    fig.tight_layout()
+    return _png(fig)
+
+
+def write_page(path: Path, verdict: dict, states, after: dict) -> None:
+    e = verdict["effect"]
+    head = (f"<b>{html.escape(e)}</b> with {html.escape(str(verdict['parameters']))}"
+            if e != "none" else "<b>no significant missing effect</b>")
+    dis = pd.DataFrame(verdict["disagreement"])
+    flagged = dis[dis.flagged] if len(dis) else dis
+    scores = pd.DataFrame(verdict["scores"]).T.loc[verdict["ranking"]]
+    seg = pd.DataFrame(verdict["per_segment"])
+    parts = [
+        "<html><head><meta charset='utf-8'><title>dcmdt discovery</title></head><body>",
+        "<h1>Discrepancy discovery</h1>",
+        f"<p>Data: {html.escape(verdict['data'])} ({', '.join(verdict['conditions'])}); "
+        f"profile {html.escape(verdict['profile'])}; {verdict['simulator_runs']['total']} "
+        f"simulator runs; {verdict['wall_seconds']} s.</p>",
+        f"<h2>Verdict: {head}</h2>",
+        f"<p>{html.escape(verdict['warning'])}</p>" if verdict["warning"] else "",
+        f"<p>TSS of the mean velocity on held-out dynamics: {verdict['tss_before_total']:.4g} "
+        f"before, {verdict['tss_after_total']:.4g} after (cm²/s²); χ² {verdict['chi2_before_held_out']:.4g}"
+        f" → {verdict['chi2_after_held_out']:.4g}.</p>",
+        "<h2>1. Where they disagree</h2>",
+        "<p>χ² per degree of freedom of the standardised residual (measurement − twin) / σ, by "
+        "segment, phase of the wave at that segment, observable and slice region; flagged "
+        "beyond p &lt; 0.01. σ combines the twin's own chaotic spread (a replicate baseline), "
+        "the scanner's noise and a model-form floor.</p>",
+        _map_figure(states),
+        _table(flagged) if len(flagged) else "<p>Nothing flagged.</p>",
+        "<h2>2. Which effect</h2>",
+        "<p>Each candidate's signature (one simulator run at its probe magnitude, common random "
+        "numbers; the MRI offset analytically) fitted to the residual on the calibration "
+        "dynamics (even-numbered): χ², BIC decrease, likelihood-ratio p.</p>",
+        _scores_figure(verdict), _table(scores),
+        "<h2>3. Calibration with the simulator</h2>",
+        f"<pre>{html.escape(str(verdict['calibration']))}</pre>",
+        "<h2>4. The gap before and after (held-out dynamics: odd-numbered)</h2>",
+        _table(seg), _curves_figure(states, after),
+        "<h2>Method and provenance</h2>",
+        f"<pre>{html.escape(str(verdict['method']))}\ncode {html.escape(str(verdict.get('code_version')))}"
+        "</pre></body></html>"]
+    path.write_text("\n".join(parts))

@@ -1,0 +1,118 @@
+"""Discovery without the simulator: the selection rule, the calibration step, the candidate
+library and bad data sets (issue 6). The statistics are checked on residuals built from known
+signatures plus seeded Gaussian noise, so the right answer is known exactly."""
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from dcmdt import discovery
+from dcmdt.config import load_config
+from dcmdt.effects import effect_override
+
+from .conftest import ROOT, run_cli
+
+BOUNDS = (-10.0, 10.0)
+
+
+def _signatures(rng, n=60):
+    base = {name: rng.normal(size=n) for name in ("a", "b", "c")}
+    base["a_twin"] = base["a"] + 0.05 * rng.normal(size=n)       # nearly collinear with a
+    return base
+
+
+def test_select_names_the_hidden_signature_and_its_size():
+    rng = np.random.default_rng(1)
+    sig = {k: v for k, v in _signatures(rng).items() if k != "a_twin"}
+    r = 0.8 * sig["b"] + rng.normal(size=60)                      # unit noise, as standardised
+    sel = discovery.select(r, sig, {k: BOUNDS for k in sig}, bic_threshold=10, confound_chi2=4)
+    assert sel["effect"] == "b"
+    # least squares on 60 points of unit noise: SE of theta = 1/|s| ~ 0.13
+    assert sel["scores"]["b"]["theta_linear"] == pytest.approx(0.8, abs=0.3)
+    assert sel["confounded_with"] == []
+
+
+def test_select_answers_none_on_noise_in_every_seed():
+    """Noise alone: the BIC threshold of 10 (a likelihood-ratio p of ~1e-3 per candidate) must
+    never name an effect over 200 seeds with 3 candidates."""
+    named = 0
+    for seed in range(200):
+        rng = np.random.default_rng(seed)
+        sig = {k: v for k, v in _signatures(rng).items() if k != "a_twin"}
+        sel = discovery.select(rng.normal(size=60), sig, {k: BOUNDS for k in sig}, 10, 4)
+        named += sel["effect"] != "none"
+    assert named == 0
+
+
+def test_select_warns_when_two_candidates_cannot_be_told_apart():
+    rng = np.random.default_rng(3)
+    sig = _signatures(rng)
+    r = 0.9 * sig["a"] + rng.normal(size=60)
+    sel = discovery.select(r, sig, {k: BOUNDS for k in sig}, 10, 4)
+    assert sel["effect"] in ("a", "a_twin")
+    assert set(sel["confounded_with"]) == {"a", "a_twin"} - {sel["effect"]}
+    assert sel["signature_cosine"]["a|a_twin"] > 0.99
+
+
+def test_select_respects_the_bounds():
+    rng = np.random.default_rng(4)
+    sig = {"a": rng.normal(size=60)}
+    sel = discovery.select(5.0 * sig["a"], sig, {"a": (0.0, 2.0)}, 10, 4)
+    assert sel["scores"]["a"]["theta_linear"] == 2.0
+
+
+def test_parabola_minimum_of_an_exact_parabola():
+    f = lambda t: 3.0 * (t - 0.37) ** 2 + 5.0
+    pts = [(0.0, f(0.0)), (0.25, f(0.25)), (0.5, f(0.5))]
+    assert discovery._parabola_minimum(pts, (-1, 1)) == pytest.approx(0.37)
+    # a maximum (negative curvature) gives no step
+    assert discovery._parabola_minimum([(0, 0.0), (1, 1.0), (2, 0.0)], (-5, 5)) is None
+
+
+def test_every_candidate_is_a_valid_twin_extension():
+    """Each candidate at its probe and at both bounds is a config the engine accepts, and the
+    rheology family passes through the Newtonian viscosity at the reference shear rate."""
+    cfg = load_config("test")
+    for c in discovery.candidates(cfg):
+        for theta in (c.probe, *c.bounds):
+            over: dict = {}
+            for item in c.effects(theta, 0.026, 27.0, 10):
+                from dcmdt.config import merge_overrides
+                over = merge_overrides(over, effect_override(item))
+            if c.name == "rheology" and theta == 0:
+                continue                             # n = 1: the Newtonian baseline itself
+            load_config("test", over)
+    rh = next(c for c in discovery.candidates(cfg) if c.name == "rheology")
+    p = rh.parameters(0.13, 0.026, 27.0)
+    assert p["rheology.n"] == pytest.approx(0.87)
+    assert p["rheology.K"] * 27.0 ** (p["rheology.n"] - 1) == pytest.approx(0.026, rel=1e-4)
+    # NaCMC's measured LOVIS power law (K 0.04, n 0.87) is this family at theta = 0.13
+    assert p["rheology.K"] == pytest.approx(0.04, rel=0.01)
+
+
+@pytest.mark.parametrize("damage, message", [
+    ("no_manifest", "holds no data set"),
+    ("missing_slice", "slice_seg"),
+    ("bad_condition", "condition"),
+])
+def test_malformed_data_set_is_rejected_naming_the_fault(tmp_path, damage, message):
+    src = ROOT / "data_synthetic" / "test" / "fast_LOVIS_fill0.6"
+    ds = tmp_path / "set"
+    shutil.copytree(src, ds / "fast_LOVIS_fill0.6")
+    d = ds / "fast_LOVIS_fill0.6"
+    if damage == "no_manifest":
+        (d / "manifest.json").unlink()
+    elif damage == "missing_slice":
+        next(d.glob("slice_seg*.npz")).unlink()
+    else:
+        m = json.loads((d / "manifest.json").read_text())
+        m["condition"]["fluid"] = "honey"
+        (d / "manifest.json").write_text(json.dumps(m))
+    proc = run_cli("discover", "--measured", str(ds), "--profile", "test",
+                   "--out", str(tmp_path / "out"), check=False)
+    assert proc.returncode == 2
+    assert message in proc.stderr
+    assert not (tmp_path / "out" / "runs").exists()          # stopped before any simulation
