@@ -168,22 +168,28 @@ discovery:
   # rheology_reference_shear_s; occlusion_scale, membrane_stiffness_scale: theta = scale - 1;
   # segment_irregularity: +theta on odd-numbered, -theta on even-numbered segments)
   candidates:
-    rheology: {probe: 0.25, bounds: [0.0, 0.6]}
+    rheology: {probe: 0.7, bounds: [0.0, 0.8]}
     timing_offset_s: {probe: 0.5, bounds: [-3.0, 3.0]}
-    occlusion_scale: {probe: 0.15, bounds: [-0.5, 0.5]}
-    segment_irregularity: {probe: 0.1, bounds: [-0.3, 0.3]}
+    occlusion_scale: {probe: 0.25, bounds: [-0.5, 0.3]}   # 0.6 x 1.31 leaked (measured)
+    segment_irregularity: {probe: 0.2, bounds: [-0.3, 0.3]}
     tilt_deg: {probe: 5.0, bounds: [-20.0, 20.0]}
-    membrane_stiffness_scale: {probe: 1.0, bounds: [-0.8, 4.0]}
+    membrane_stiffness_scale: {probe: 3.0, bounds: [-0.8, 4.0]}
     fill_error: {probe: 0.1, bounds: [-0.4, 0.4]}
     mri_background_offset: {probe: 0.1, bounds: [-1.5, 1.5]}
   # NaCMC's measured power laws cross their Newtonian fits at ~27 1/s (LOVIS 27.5, HIVIS 26.9)
   rheology_reference_shear_s: 27.0
-  # selection: a candidate is named when it lowers BIC by at least this much (strong evidence)
+  # selection: a candidate is named when it lowers BIC by at least this much (strong evidence;
+  # x SNR / (SNR - 1) for a simulated signature of signal-to-noise SNR)
   bic_threshold: 10.0
+  # a simulated signature must exceed the twin's run-to-run noise this many times (per
+  # observation, in sigma^2) to be named; weaker ones are reported as unresolved
+  signature_snr_min: 1.5
   # two candidates whose chi2 differ by less than this are reported as confounded
   confound_chi2: 4.0
   # model-form variance floor: sigma^2 of each observable >= (floor_fraction x its rms)^2
   floor_fraction: 0.02
+  # the replicate's squared difference is averaged over this many neighbouring dynamics
+  noise_window_dynamics: 5
   # real-simulator calibration runs after the linear estimate (1 or 2)
   calibration_runs: 2
   seed_offset_replicate: 1             # the replicate baseline (noise floor) uses seed + this

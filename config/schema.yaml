@@ -196,7 +196,8 @@ properties:
     type: object
     additionalProperties: false
     required: [duration_s, candidates, rheology_reference_shear_s, bic_threshold, confound_chi2,
-               floor_fraction, calibration_runs, seed_offset_replicate]
+               floor_fraction, noise_window_dynamics, signature_snr_min, calibration_runs,
+               seed_offset_replicate]
     properties:
       duration_s: {oneOf: [{type: number, exclusiveMinimum: 0}, {type: "null"}]}
       candidates:
@@ -217,6 +218,8 @@ properties:
       bic_threshold: {type: number, minimum: 0}
       confound_chi2: {type: number, minimum: 0}
       floor_fraction: {type: number, minimum: 0, maximum: 1}
+      noise_window_dynamics: {type: integer, minimum: 1}
+      signature_snr_min: {type: number, minimum: 0}
       calibration_runs: {type: integer, minimum: 1, maximum: 2}
       seed_offset_replicate: {type: integer, minimum: 1}
   workflow:

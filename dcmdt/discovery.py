@@ -229,25 +229,40 @@ def _stack(values: dict[str, np.ndarray], mask: np.ndarray) -> np.ndarray:
 
 
 def _sigma(base: Observed, rep: Observed, noise_std_cm_s: float, n_roi: dict[str, np.ndarray],
-           floor: float) -> dict[str, np.ndarray]:
-    """Per-observable sigma of a twin-vs-measurement difference: the replicate spread (two
-    independent starts differ like twin and truth), the scanner's noise, the model-form floor."""
+           floor: float, window: int) -> dict[str, np.ndarray]:
+    """Per-observable, per-slice, per-dynamic sigma of a twin-vs-measurement difference: the
+    replicate spread (two independent starts differ like twin and truth), averaged over
+    `window` neighbouring dynamics (the spread is 10-50x larger during a local contraction
+    than before it: measured, docs/discovery.md), the scanner's noise and the model-form floor."""
     sig = {}
+    kernel = np.ones(max(1, window))
     for k in OBSERVABLES:
-        d = rep.values[k] - base.values[k]
-        chaos = np.nanmean(d ** 2)
+        d2 = np.nan_to_num((rep.values[k] - base.values[k]) ** 2)
+        local = np.array([np.convolve(row, kernel, mode="same")
+                          / np.convolve(np.ones_like(row), kernel, mode="same") for row in d2])
         rms = np.sqrt(np.nanmean(base.values[k] ** 2))
         scanner = (noise_std_cm_s ** 2 / np.maximum(n_roi[k], 1)) if k == "mean_velocity_cm_s" else 0.0
-        sig[k] = np.sqrt(chaos + scanner + (floor * rms) ** 2) * np.ones_like(base.values[k])
+        sig[k] = np.sqrt(local + scanner + (floor * rms) ** 2)
     return sig
 
 
+def _probe_run(c: Candidate) -> str:
+    return f"probe_{c.name}_{c.probe:+g}"
+
+
 def select(r: np.ndarray, signatures: dict[str, np.ndarray], bounds: dict[str, tuple],
-           bic_threshold: float, confound_chi2: float) -> dict:
-    """Rank the candidates on the standardised residual r (no-effect chi^2 = |r|^2)."""
+           bic_threshold: float, confound_chi2: float,
+           signature_snr: dict[str, float] | None = None, snr_min: float = 0.0,
+           deattenuate: dict[str, float] | None = None) -> dict:
+    """Rank the candidates on the standardised residual r (no-effect chi^2 = |r|^2).
+    A simulated signature is the difference of two chaotic runs: where it is no larger than
+    the twin's own run-to-run difference (signal-to-noise `signature_snr` below `snr_min`) it
+    fits noise as well as any effect, so the candidate is reported as unresolved and never
+    named."""
     from scipy.stats import chi2 as chi2_dist
     n = r.size
     chi0 = float(r @ r)
+    snr = signature_snr or {}
     scores = {}
     for name, s in signatures.items():
         ss = float(s @ s)
@@ -256,16 +271,29 @@ def select(r: np.ndarray, signatures: dict[str, np.ndarray], bounds: dict[str, t
         res = r - theta * s
         chi = float(res @ res)
         dchi = chi0 - chi
-        scores[name] = {"theta_linear": round(theta, 5), "chi2": round(chi, 3),
+        est = theta * (deattenuate or {}).get(name, 1.0)
+        est = min(max(est, bounds[name][0]), bounds[name][1])
+        scores[name] = {"theta_linear": round(est, 5), "theta_least_squares": round(theta, 5),
+                        "chi2": round(chi, 3),
                         "delta_chi2": round(dchi, 3),
                         "delta_bic": round(dchi - math.log(n), 3),
                         "p_likelihood_ratio": float(chi2_dist.sf(max(dchi, 0.0), 1)),
-                        "signature_norm": round(math.sqrt(ss), 4)}
-    ranked = sorted(scores, key=lambda k: scores[k]["chi2"])
+                        "signature_norm": round(math.sqrt(ss), 4),
+                        "signature_snr": round(snr.get(name, math.inf), 3)
+                        if math.isfinite(snr.get(name, math.inf)) else None,
+                        "resolved": snr.get(name, math.inf) >= snr_min}
+    # a noisy signature fits noise better than an exact one: its BIC threshold grows by
+    # SNR / (SNR - 1), the factor by which its noise inflates s.s
+    for name, sc in scores.items():
+        v = snr.get(name, math.inf)
+        sc["bic_threshold"] = round(bic_threshold * (v / (v - 1.0) if math.isfinite(v) and v > 1
+                                                     else 1.0), 3)
+    passes = lambda k: scores[k]["resolved"] and scores[k]["delta_bic"] >= scores[k]["bic_threshold"]
+    ranked = sorted(scores, key=lambda k: (not scores[k]["resolved"], scores[k]["chi2"]))
     best = ranked[0]
-    named = scores[best]["delta_bic"] >= bic_threshold
-    confounded = [k for k in ranked[1:] if scores[k]["chi2"] - scores[best]["chi2"] < confound_chi2
-                  and scores[k]["delta_bic"] >= bic_threshold] if named else []
+    named = passes(best)
+    confounded = [k for k in ranked[1:] if passes(k)
+                  and scores[k]["chi2"] - scores[best]["chi2"] < confound_chi2] if named else []
     names = list(signatures)
     cos = {}
     for i, a in enumerate(names):
@@ -397,8 +425,8 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                  "replicate": ([], sim.seed + int(dc["seed_offset_replicate"]))}
         for c in cands.values():
             if not c.scanner:
-                named[f"probe_{c.name}"] = (c.effects(c.probe, sim.eta_newtonian, gamma_ref,
-                                                      sim.segments), sim.seed)
+                named[_probe_run(c)] = (c.effects(c.probe, sim.eta_newtonian, gamma_ref,
+                                                  sim.segments), sim.seed)
         log(f"dcmdt discover: {name}: {len(named)} signature runs of {duration:g} s "
             f"({n} dynamics)")
         dirs = sim.run(named)
@@ -407,8 +435,9 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         rep = observe_twin(dirs["replicate"], protocol)
         n_roi = {k: meas.values["wetted_area_cm2"] / (ds.voxel_m * 100) ** 2 for k in OBSERVABLES}
         # the scanner's documented voxel noise (SPEC 2; a protocol sheet does not carry it)
-        sigma = _sigma(base, rep, observation.Protocol.noise_std_cm_s, n_roi, dc["floor_fraction"])
-        sig_runs = {c: observe_twin(dirs[f"probe_{c}"], protocol) for c in cands
+        sigma = _sigma(base, rep, observation.Protocol.noise_std_cm_s, n_roi, dc["floor_fraction"],
+                       int(dc["noise_window_dynamics"]))
+        sig_runs = {c: observe_twin(dirs[_probe_run(cands[c])], protocol) for c in cands
                     if not cands[c].scanner}
         states.append(ConditionState(ds, name, sim, protocol, meas, base, rep, sigma, sig_runs))
 
@@ -420,7 +449,11 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
 
     cal = lambda st: _split(st.meas.values[OBSERVABLES[0]].shape[1])[0]
     held = lambda st: _split(st.meas.values[OBSERVABLES[0]].shape[1])[1]
-    r = vectors(cal, lambda st: st.base)
+    # The selection's residual is taken against the replicate, the signatures against the
+    # baseline: both are differences of chaotic runs, and sharing one baseline would correlate
+    # a noise-like signature with a noise-like residual (measured: null data sets "explained"
+    # with BIC 10-20 that way). sigma is that of a difference of two runs (step 2).
+    r = vectors(cal, lambda st: st.rep)
     signatures = {}
     for name, c in cands.items():
         parts = []
@@ -435,8 +468,15 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
             parts.append(_stack(vals, cal(st)))
         signatures[name] = np.nan_to_num(np.concatenate(parts))
     r = np.nan_to_num(r)
+    # signal-to-noise of each simulated signature: |probe run - baseline|^2 / sigma^2 per
+    # observation (a pure chaotic difference gives ~1, like the replicate)
+    snr = {name: float((c.probe ** 2) * (signatures[name] @ signatures[name]) / r.size)
+           for name, c in cands.items() if not c.scanner}
+    # the signature's own noise inflates s.s by ~n / probe^2 and so shrinks the least-squares
+    # theta by (SNR - 1) / SNR (errors in variables): `select` undoes it for resolved ones
+    deattenuate = {name: v / (v - 1.0) for name, v in snr.items() if v > 1.0}
     sel = select(r, signatures, {k: c.bounds for k, c in cands.items()}, dc["bic_threshold"],
-                 dc["confound_chi2"])
+                 dc["confound_chi2"], snr, dc["signature_snr_min"], deattenuate)
     effect = sel["effect"]
     calibration = []
     after_twin = {st.name: st.base for st in states}
@@ -449,16 +489,30 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
             calibration.append({"theta": theta, "chi2": sel["scores"][effect]["chi2"],
                                 "source": "analytic (scanner offset)"})
         else:
-            def real(th: float, tag: str) -> tuple[float, dict]:
+            from .runner import SimulationUnstable
+
+            def real(th: float) -> tuple[float, dict]:
+                """chi2 of a real run at th; an unstable run (e.g. an occlusion the membrane
+                cannot hold) is recorded and scores infinity."""
                 obs = {}
-                for st in states:
-                    d = st.sim.run({tag: (c.effects(th, st.sim.eta_newtonian, gamma_ref,
-                                                   st.sim.segments), st.sim.seed)})[tag]
-                    obs[st.name] = observe_twin(d, st.protocol)
+                tag = f"calibrate_{effect}_{th:+.5f}"
+                try:
+                    for st in states:
+                        d = st.sim.run({tag: (c.effects(th, st.sim.eta_newtonian, gamma_ref,
+                                                       st.sim.segments), st.sim.seed)})[tag]
+                        obs[st.name] = observe_twin(d, st.protocol)
+                except SimulationUnstable as exc:
+                    calibration.append({"theta": round(th, 5), "chi2": None,
+                                        "source": f"simulator: unstable ({exc})"})
+                    return math.inf, {}
                 rr = np.nan_to_num(vectors(cal, lambda st: obs[st.name]))
                 return float(rr @ rr), obs
-            chi1, obs1 = real(theta, f"calibrate_{effect}_{theta:+.5f}")
-            calibration.append({"theta": theta, "chi2": round(chi1, 3), "source": "simulator"})
+            chi1, obs1 = real(theta)
+            if not math.isfinite(chi1):            # halfway back towards the stable probe
+                theta = 0.5 * (theta + c.probe)
+                chi1, obs1 = real(theta)
+            calibration.append({"theta": theta, "chi2": round(chi1, 3) if math.isfinite(chi1)
+                                else None, "source": "simulator"})
             probe_r = np.nan_to_num(vectors(cal, lambda st: st.sig_runs[effect]))
             chi_probe = float(probe_r @ probe_r)
             calibration.append({"theta": c.probe, "chi2": round(chi_probe, 3),
@@ -468,10 +522,10 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                        key=lambda b: b[0])
             if dc["calibration_runs"] >= 2:
                 pts = [(0.0, sel["chi2_no_effect"]), (theta, chi1), (c.probe, chi_probe)]
-                if len({round(p[0], 9) for p in pts}) == 3:
+                if len({round(p[0], 9) for p in pts}) == 3 and math.isfinite(chi1):
                     t2 = _parabola_minimum(pts, c.bounds)
                     if t2 is not None and abs(t2 - theta) > 0.05 * max(abs(theta), abs(c.probe)):
-                        chi2_, obs2 = real(t2, f"calibrate_{effect}_{t2:+.5f}")
+                        chi2_, obs2 = real(t2)
                         calibration.append({"theta": round(t2, 5), "chi2": round(chi2_, 3),
                                             "source": "simulator (parabola)"})
                         if chi2_ < best[0]:
@@ -538,7 +592,10 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                            "directory": str(runs_root)},
         "method": {"observables": list(OBSERVABLES), "calibration_dynamics": "even-numbered",
                    "held_out_dynamics": "odd-numbered", "bic_threshold": dc["bic_threshold"],
-                   "floor_fraction": dc["floor_fraction"], "rheology_reference_shear_s": gamma_ref,
+                   "floor_fraction": dc["floor_fraction"],
+                   "noise_window_dynamics": dc["noise_window_dynamics"],
+                   "signature_snr_min": dc["signature_snr_min"],
+                   "rheology_reference_shear_s": gamma_ref,
                    "duration_s": {st.name: st.sim.duration for st in states}},
         "data": str(Path(data).resolve()), "profile": profile, **code_provenance(),
         "wall_seconds": round(time.time() - t0, 1)}

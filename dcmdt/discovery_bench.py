@@ -41,7 +41,14 @@ def score(cases: list[Path], profile: str, out: Path, runs: Path, log=print,
     from concurrent.futures import ThreadPoolExecutor
 
     def verdict(case: Path, j: int) -> dict:
-        return discovery.discover(case, profile, Path(out) / case.name, runs=runs, log=log, jobs=j)
+        try:
+            return discovery.discover(case, profile, Path(out) / case.name, runs=runs, log=log,
+                                      jobs=j)
+        except Exception as exc:        # one failed case is a result, not the end of the table
+            return {"effect": "error", "error": f"{type(exc).__name__}: {exc}", "parameters": {},
+                    "warning": None, "tss_before_total": 0.0, "tss_after_total": 0.0,
+                    "simulator_runs": {"total": None, "run_this_call": None},
+                    "wall_seconds": None}
     verdicts = {cases[0]: verdict(cases[0], jobs)} if cases else {}
     with ThreadPoolExecutor(max_workers=jobs) as pool:
         verdicts.update(zip(cases[1:], pool.map(lambda c: verdict(c, 1), cases[1:])))
@@ -53,7 +60,8 @@ def score(cases: list[Path], profile: str, out: Path, runs: Path, log=print,
         before, after = v["tss_before_total"], v["tss_after_total"]
         rows.append({"case": case.name, "true_effect": truth["effect"],
                      "true_theta": truth["theta"], "named": v["effect"], "theta": theta,
-                     "warning": v["warning"], "tss_before": before, "tss_after": after,
+                     "warning": v["warning"], "error": v.get("error"),
+                     "tss_before": before, "tss_after": after,
                      "tss_reduction": round(1 - after / before, 4) if before > 0 else None,
                      "simulator_runs": v["simulator_runs"]["total"],
                      "run_this_call": v["simulator_runs"]["run_this_call"],

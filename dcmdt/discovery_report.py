@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import html
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -30,8 +31,9 @@ def _map_figure(states) -> str:
             both = st.meas.roi[seg] & st.base.roi[seg]
             one = (st.meas.roi[seg] ^ st.base.roi[seg]).mean(axis=0)
             diff = np.where(both, st.meas.velocity[seg] - st.base.velocity[seg], np.nan)
-            with np.errstate(invalid="ignore"):
-                mean = np.nanmean(diff, axis=0) if both.any() else np.full(both.shape[1:], np.nan)
+            with warnings.catch_warnings():          # voxels never wetted in both: NaN
+                warnings.simplefilter("ignore", RuntimeWarning)
+                mean = np.nanmean(diff, axis=0)
             ax = axes[0, k]
             lim = max(np.nanmax(np.abs(mean)) if np.isfinite(mean).any() else 0.1, 1e-3)
             ax.imshow(np.where(one > 0.25, 1.0, np.nan), cmap="Greys", vmin=0, vmax=2)

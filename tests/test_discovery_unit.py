@@ -116,3 +116,15 @@ def test_malformed_data_set_is_rejected_naming_the_fault(tmp_path, damage, messa
     assert proc.returncode == 2
     assert message in proc.stderr
     assert not (tmp_path / "out" / "runs").exists()          # stopped before any simulation
+
+
+def test_an_unresolved_signature_is_never_named():
+    """A signature no stronger than the run-to-run noise (SNR below the minimum) is reported,
+    not named, even where it happens to fit the residual."""
+    rng = np.random.default_rng(5)
+    sig = {k: v for k, v in _signatures(rng).items() if k != "a_twin"}
+    r = 0.8 * sig["b"] + rng.normal(size=60)
+    sel = discovery.select(r, sig, {k: BOUNDS for k in sig}, 10, 4,
+                           signature_snr={"a": 5.0, "b": 1.2, "c": 5.0}, snr_min=3.0)
+    assert sel["effect"] == "none"
+    assert sel["scores"]["b"]["resolved"] is False and sel["scores"]["b"]["delta_bic"] > 10

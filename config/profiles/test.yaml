@@ -20,4 +20,4 @@ workflow:
   response_segment: 1
 discovery:
   duration_s: 8.0                      # fast wave: segments 1 and 2 relax and contract
-  calibration_runs: 1                  # the linear estimate, checked by one simulator run
+  calibration_runs: 2
