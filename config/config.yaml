@@ -84,6 +84,8 @@ numerics:
     friction_over_viscosity: 1.0     # no-slip drag gamma, in units of the fluid's SPH viscous coupling
     friction_reach_over_spacing: 0.25 # the drag acts up to rc + this x fluid spacing, weight 1
   settle_s: 1.5                      # damped settling (3 stages, damping 1, 0.1, 0.01x) before the wave
+  # dt divides the output interval into whole 10 ms drive refreshes (exact resume; docs/engine.md)
+  drive_aligned_time_step: true
   settle_damping_kg_s_per_kg: 200.0  # fix viscous gamma / particle mass during settling
 
 # Model extensions (issue 3; docs/extensions.md): all off by default. Public names for

@@ -123,6 +123,7 @@ properties:
           friction_over_viscosity: {$ref: "#/definitions/nonneg"}
           friction_reach_over_spacing: {type: number, minimum: 0, maximum: 2}
       settle_s: {$ref: "#/definitions/nonneg"}
+      drive_aligned_time_step: {type: boolean}
       settle_damping_kg_s_per_kg: {$ref: "#/definitions/nonneg"}
   effects:
     type: object

@@ -284,7 +284,7 @@ DRIVE_REFRESH_S = 0.01
 
 
 def _time_step(spacing: float, h: float, c0: float, nu: float, cfl: float,
-               output_interval: float) -> float:
+               output_interval: float, drive_aligned: bool = True) -> float:
     """Largest dt within the acoustic CFL and viscous limits that divides the output interval
     into a whole number of drive refreshes (each a whole number of steps). Every time the run
     stops at (settling stages, checkpoints: multiples of the output interval) is then a refresh
@@ -292,7 +292,7 @@ def _time_step(spacing: float, h: float, c0: float, nu: float, cfl: float,
     MPI rank (measured: docs/engine.md; a misaligned checkpoint re-samples the drive at the
     restart step and the chaotic particle noise amplifies the difference)."""
     dt_max = min(cfl * h / c0, 0.125 * h * h / nu)
-    refreshes = max(1, round(output_interval / DRIVE_REFRESH_S))
+    refreshes = max(1, round(output_interval / DRIVE_REFRESH_S)) if drive_aligned else 1
     n = math.ceil(output_interval / dt_max - 1e-9)
     return output_interval / (refreshes * math.ceil(n / refreshes))
 
@@ -352,7 +352,8 @@ def resolve(cfg: Mapping) -> SimulationParams:
         dt = nset["dt_s"]
     else:
         dt = _time_step(spacing, h, nset["c0_m_s"], nu, nset.get("cfl", 0.1),
-                        run_cfg["output_interval_s"])
+                        run_cfg["output_interval_s"],
+                        cfg["numerics"].get("drive_aligned_time_step", True))
     # Monaghan's alpha for the target kinematic viscosity, nu = alpha h c0 / 10 (paper eq. 11).
     alpha = 10.0 * nu / (h * nset["c0_m_s"])
     wall = cfg["numerics"]["wall"]

@@ -249,7 +249,9 @@ def pipe_params(fluid: str, spacing_m: float = 0.002, overrides: dict | None = N
             "resolution": {"fluid_spacing_m": spacing_m},
             "geometry": {"ring_spacing_m": spacing_m, "particles_per_ring": ppr,
                          "fixed_row_indices": [0]},
-            "numerics": {"consistent": (
+            # no drive in a pipe: the CFL-largest dt, as when the pipe was verified (with the
+            # drive-aligned dt, 0.8 % shorter, LOVIS power law gave 0.546, not 0.522: open)
+            "numerics": {"drive_aligned_time_step": False, "consistent": (
                 {"morris_viscosity_pa_s": PIPE_MORRIS_2MM, "morris_effective_pa_s": PIPE_EFFECTIVE_2MM}
                 if math.isclose(spacing_m, 0.002) else
                 {"morris_viscosity_pa_s": None, "morris_effective_pa_s": None})}}
