@@ -52,10 +52,8 @@ def _protocol(args, meta: dict) -> observation.Protocol:
 
 def schedule_for_condition(condition: dict, profile: str = "quick"):
     """The nominal wave of a measured condition (speed in cm/s), from the config's PPW."""
-    name = condition["speed"]
-    cfg = load_config(profile, {"run": {"speed": name},
-                                "motility": {"speed_m_s": {name: condition["speed_cm_s"] / 100}}})
-    p = resolve(cfg)
+    from .discovery import condition_overrides
+    p = resolve(load_config(profile, condition_overrides(condition, load_config(profile))))
     return schedule_for(p.motility, p.geometry)
 
 

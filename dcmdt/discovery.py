@@ -198,8 +198,7 @@ class Simulator:
 
     def run(self, named: dict[str, tuple[list[str], int]]) -> dict[str, Path]:
         """Run every named (effects, seed); configs are validated before any run starts."""
-        from .runner import simulate
-        import json
+        from .runner import ensure_run
         cfgs = {name: self.config(eff, seed) for name, (eff, seed) in named.items()}
 
         def one(name: str) -> Path:
@@ -208,10 +207,7 @@ class Simulator:
                 return _one(name, out)
 
         def _one(name: str, out: Path) -> Path:
-            status = json.loads((out / "run.json").read_text()) if (out / "run.json").exists() else None
-            if status is None or status.get("status") != "complete":
-                simulate(resolve(cfgs[name]), cfgs[name], out, ranks=1,
-                         resume=status is not None, quiet=self.quiet)
+            if ensure_run(resolve(cfgs[name]), cfgs[name], out, ranks=1, quiet=self.quiet)[1]:
                 self.runs.append(name)
             self.used.add(name)
             return out

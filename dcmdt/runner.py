@@ -332,6 +332,17 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
     return status
 
 
+def ensure_run(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1,
+               quiet: bool = False) -> tuple[dict, bool]:
+    """The complete run in `out`: reused when complete, resumed when interrupted, started when
+    absent. Returns (run.json, whether LAMMPS ran now)."""
+    path = Path(out) / "run.json"
+    status = json.loads(path.read_text()) if path.exists() else None
+    if status is not None and status.get("status") == "complete":
+        return status, False
+    return simulate(p, cfg, Path(out), ranks=ranks, resume=status is not None, quiet=quiet), True
+
+
 def _read_thermo_csv(path: Path, max_step: int) -> list[dict]:
     if not path.exists() or max_step == 0:
         return []

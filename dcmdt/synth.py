@@ -22,7 +22,6 @@ config's `run.seed` and `workflow.noise_seed` + i (the workflow's synthetic DCM)
 from __future__ import annotations
 
 import itertools
-import json
 import math
 import sys
 from dataclasses import dataclass
@@ -115,20 +114,16 @@ def plan(profile: str, chosen: list[tuple[int, Condition]], effects: list[str],
 def synthesize(jobs: list[TruthJob], out: Path, effects: list[str], seed: int | None,
                ranks: int = 1, quiet: bool = False, runs: Path | None = None) -> dict:
     """Run (or resume, or reuse) each truth run and observe it; truth.json last."""
-    from .runner import code_provenance, simulate
+    from .runner import code_provenance, ensure_run
     out = Path(out)
     runs = Path(runs) if runs is not None else out / "truth_runs"
     truth = {"note": "the truth behind this synthetic data set; never read by dcmdt discover",
              "effects": list(effects), "seed": seed, **code_provenance(), "conditions": {}}
     for job in jobs:
         run_dir = runs / job.condition.name
-        status_path = run_dir / "run.json"
-        status = json.loads(status_path.read_text()) if status_path.exists() else None
-        if status is None or status.get("status") != "complete":
-            if not quiet:
-                print(f"dcmdt synth: truth run {job.condition.name} -> {run_dir}", file=sys.stderr)
-            status = simulate(resolve(job.cfg), job.cfg, run_dir, ranks=ranks,
-                              resume=status is not None, quiet=quiet)
+        if not quiet:
+            print(f"dcmdt synth: truth run {job.condition.name} -> {run_dir}", file=sys.stderr)
+        status, _ = ensure_run(resolve(job.cfg), job.cfg, run_dir, ranks=ranks, quiet=quiet)
         data = observation.write_observation(run_dir, out / job.condition.name, job.protocol)
         truth["conditions"][job.condition.name] = {
             **job.condition.as_dict(), "data_set": str(data.relative_to(out)),
