@@ -339,6 +339,11 @@ def ensure_run(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1,
     path = Path(out) / "run.json"
     status = json.loads(path.read_text()) if path.exists() else None
     if status is not None and status.get("status") == "complete":
+        if status.get("config_hash") != config_hash(cfg):
+            raise ConfigError(f"run directory '{out}' holds a complete run of another "
+                              f"configuration (config hash {status.get('config_hash')}, wanted "
+                              f"{config_hash(cfg)}); allowed: remove it, or give another "
+                              "directory for the runs")
         return status, False
     return simulate(p, cfg, Path(out), ranks=ranks, resume=status is not None, quiet=quiet), True
 

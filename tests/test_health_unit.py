@@ -38,3 +38,26 @@ def test_thermo_parsing():
     r = _parse_thermo(line, 10)
     assert r["step"] == 1200 and r["atoms"] == 5043 and len(r["occlusion"]) == 10
     assert _parse_thermo("Loop time of 4.8 on 1 procs", 10) is None
+
+
+def test_a_complete_run_of_another_configuration_is_not_reused(tmp_path):
+    """ensure_run hands back a complete run only when its recorded config hash is this
+    configuration's; a stale cache directory (another config) is refused by name, before any
+    simulation starts (so no simulator is needed)."""
+    import json
+
+    import pytest
+
+    from dcmdt.config import ConfigError, config_hash, load_config, resolve
+    from dcmdt.runner import ensure_run
+
+    cfg = load_config("test")
+    run = tmp_path / "baseline"
+    run.mkdir()
+    (run / "run.json").write_text(json.dumps({"status": "complete", "config_hash": "0" * 16}))
+    with pytest.raises(ConfigError, match="baseline.*another configuration"):
+        ensure_run(resolve(cfg), cfg, run)
+    (run / "run.json").write_text(json.dumps({"status": "complete",
+                                              "config_hash": config_hash(cfg)}))
+    status, ran = ensure_run(resolve(cfg), cfg, run)
+    assert ran is False and status["config_hash"] == config_hash(cfg)
