@@ -131,6 +131,27 @@ def _main_effects_figure(effects: dict) -> str:
     return _png(fig)
 
 
+def _why(a: dict, effects: dict) -> str:
+    """Why a factor's significance differs from the paper's ANOVA, from the numbers: each
+    effect's standard error in the main-effects model (2^3 design: SE = sqrt(2 MSE / 4))
+    and, for the wave speed, the kinematic reason."""
+    se = (2.0 * a["residual_sum_sq"] / a["residual_df"] / 4.0) ** 0.5
+    out = []
+    if a["speed"]["p"] < 0.05:
+        e = effects["speed"]
+        ratio = e["mean_high"] / e["mean_low"] if e["mean_low"] else float("nan")
+        out.append(f"The wave speed is significant here because the wall drives the flow: a "
+                   f"contraction displaces its fluid in half the time on the fast wave, so flow "
+                   f"and shear rate scale with the wave speed (mean response fast / slow = "
+                   f"{ratio:.2f}; the paper reports a weak positive speed effect).")
+    if a["fluid"]["p"] >= 0.05:
+        out.append(f"The viscosity effect {a['fluid']['effect']:+.3g} 1/s is within "
+                   f"{abs(a['fluid']['effect']) / se:.1f} standard errors ({se:.2g} 1/s, "
+                   f"{a['residual_df']:g} "
+                   "residual degrees of freedom) of zero: 8 single runs cannot resolve it.")
+    return (" Why: " + " ".join(out)) if out else ""
+
+
 def _findings(result: dict, conditions: pd.DataFrame) -> list[str]:
     """The paper's qualitative findings, checked against ours (numbers from the results)."""
     out = []
@@ -143,7 +164,8 @@ def _findings(result: dict, conditions: pd.DataFrame) -> list[str]:
         out.append(f"{src}: significant factors (p &lt; 0.05): {', '.join(sig) or 'none'}; "
                    f"viscosity effect {visc['effect']:+.3g} 1/s (p = {visc['p']:.3g}); "
                    f"speed effect {a['speed']['effect']:+.3g} (p = {a['speed']['p']:.3g}); "
-                   f"fill effect {a['fill']['effect']:+.3g} (p = {a['fill']['p']:.3g}) — {verdict}.")
+                   f"fill effect {a['fill']['effect']:+.3g} (p = {a['fill']['p']:.3g}) — {verdict}."
+                   + _why(a, result["main_effects"][src]))
     for prefix, label in (("", "twin"), ("measured_", "measured")):
         col = f"{prefix}peak_backflow_cm_s"
         fast = conditions.loc[conditions.speed == "fast", col].abs().mean()
