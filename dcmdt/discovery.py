@@ -449,25 +449,28 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
     # baseline: both are differences of chaotic runs, and sharing one baseline would correlate
     # a noise-like signature with a noise-like residual (measured: null data sets "explained"
     # with BIC 10-20 that way). sigma is that of a difference of two runs (step 2).
-    r = vectors(cal, lambda st: st.rep)
-    signatures = {}
-    for name, c in cands.items():
-        parts = []
-        for st in states:
-            if c.scanner:
-                vals = {k: (np.where(np.isfinite(st.base.values[k]), 1.0, 0.0)
-                            if k == "mean_velocity_cm_s" else np.zeros_like(st.base.values[k]))
-                        / st.sigma[k] for k in OBSERVABLES}
-            else:
-                vals = {k: (st.sig_runs[name].values[k] - st.base.values[k]) / (c.probe * st.sigma[k])
-                        for k in OBSERVABLES}
-            parts.append(_stack(vals, cal(st)))
-        signatures[name] = np.nan_to_num(np.concatenate(parts))
-    r = np.nan_to_num(r)
+    r = np.nan_to_num(vectors(cal, lambda st: st.rep))
+
+    def run_signature(runs_of: dict, probe: float) -> np.ndarray:
+        """Standardised signature (run - baseline) / (probe sigma) on the calibration dynamics."""
+        return np.nan_to_num(np.concatenate([_stack(
+            {k: (runs_of[st.name].values[k] - st.base.values[k]) / (probe * st.sigma[k])
+             for k in OBSERVABLES}, cal(st)) for st in states]))
+
+    def offset_signature() -> np.ndarray:
+        """The scanner offset's analytic signature: 1 on every velocity, 0 on area and shear."""
+        return np.nan_to_num(np.concatenate([_stack(
+            {k: (np.where(np.isfinite(st.base.values[k]), 1.0, 0.0)
+                 if k == "mean_velocity_cm_s" else np.zeros_like(st.base.values[k])) / st.sigma[k]
+             for k in OBSERVABLES}, cal(st)) for st in states]))
+
+    signatures = {name: offset_signature() if c.scanner else
+                  run_signature({st.name: st.sig_runs[name] for st in states}, c.probe)
+                  for name, c in cands.items()}
     # signal-to-noise of each simulated signature: |probe run - baseline|^2 / sigma^2 per
     # observation (a pure chaotic difference gives ~1, like the replicate)
-    snr = {name: float((c.probe ** 2) * (signatures[name] @ signatures[name]) / r.size)
-           for name, c in cands.items() if not c.scanner}
+    snr_of = lambda sig, probe: float(probe ** 2 * (sig @ sig) / r.size)
+    snr = {name: snr_of(signatures[name], c.probe) for name, c in cands.items() if not c.scanner}
     # the signature's own noise inflates s.s by ~n / probe^2 and so shrinks the least-squares
     # theta by (SNR - 1) / SNR (errors in variables): `select` undoes it for resolved ones
     deattenuate = {name: v / (v - 1.0) for name, v in snr.items() if v > 1.0}
@@ -487,11 +490,11 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         else:
             from .runner import SimulationUnstable
 
-            def real(th: float) -> tuple[float, dict]:
+            def real(th: float, tag: str | None = None) -> tuple[float, dict]:
                 """chi2 of a real run at th; an unstable run (e.g. an occlusion the membrane
                 cannot hold) is recorded and scores infinity."""
                 obs = {}
-                tag = f"calibrate_{effect}_{th:+.5f}"
+                tag = tag or f"calibrate_{effect}_{th:+.5f}"
                 try:
                     for st in states:
                         d = st.sim.run({tag: (c.effects(th, st.sim.eta_newtonian, gamma_ref,
@@ -503,24 +506,42 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                     return math.inf, {}
                 rr = np.nan_to_num(vectors(cal, lambda st: obs[st.name]))
                 return float(rr @ rr), obs
+            probe = c.probe
+            probe_obs = {st.name: st.sig_runs[effect] for st in states}
+            probe_r = np.nan_to_num(vectors(cal, lambda st: probe_obs[st.name]))
+            chi_probe = float(probe_r @ probe_r)
+            calibration.append({"theta": probe, "chi2": round(chi_probe, 3),
+                                "source": "simulator (the signature run)"})
+            mirror = -c.probe
+            if theta * c.probe < 0 and c.bounds[0] <= mirror <= c.bounds[1]:
+                # The data lie on the other side of the baseline than the probe. A response
+                # that is not odd in theta (the contracted lumen's area goes as (1 - occlusion)^2)
+                # mis-scales a one-sided secant (measured: a -0.25 occlusion truth estimated at
+                # -0.12 from the +0.25 probe), so one run at the mirrored probe gives the
+                # signature on the data's side and the estimate is taken from it.
+                chi_m, obs_m = real(mirror, _probe_run(c).replace(f"{c.probe:+g}", f"{mirror:+g}"))
+                if math.isfinite(chi_m):
+                    s_m = run_signature(obs_m, mirror)
+                    v = snr_of(s_m, mirror)
+                    th_m = float(s_m @ r) / float(s_m @ s_m) * (v / (v - 1.0) if v > 1 else 1.0)
+                    theta = min(max(th_m, c.bounds[0]), c.bounds[1])
+                    calibration.append({"theta": mirror, "chi2": round(chi_m, 3),
+                                        "source": "simulator (mirrored probe)",
+                                        "theta_linear": round(theta, 5),
+                                        "signature_snr": round(v, 3)})
+                    probe, chi_probe, probe_obs = mirror, chi_m, obs_m
             chi1, obs1 = real(theta)
             if not math.isfinite(chi1):            # halfway back towards the stable probe
-                theta = 0.5 * (theta + c.probe)
+                theta = 0.5 * (theta + probe)
                 chi1, obs1 = real(theta)
             calibration.append({"theta": theta, "chi2": round(chi1, 3) if math.isfinite(chi1)
                                 else None, "source": "simulator"})
-            probe_r = np.nan_to_num(vectors(cal, lambda st: st.sig_runs[effect]))
-            chi_probe = float(probe_r @ probe_r)
-            calibration.append({"theta": c.probe, "chi2": round(chi_probe, 3),
-                                "source": "simulator (the signature run)"})
-            best = min([(chi1, theta, obs1),
-                        (chi_probe, c.probe, {st.name: st.sig_runs[effect] for st in states})],
-                       key=lambda b: b[0])
+            best = min([(chi1, theta, obs1), (chi_probe, probe, probe_obs)], key=lambda b: b[0])
             if dc["calibration_runs"] >= 2:
-                pts = [(0.0, sel["chi2_no_effect"]), (theta, chi1), (c.probe, chi_probe)]
+                pts = [(0.0, sel["chi2_no_effect"]), (theta, chi1), (probe, chi_probe)]
                 if len({round(p[0], 9) for p in pts}) == 3 and math.isfinite(chi1):
                     t2 = _parabola_minimum(pts, c.bounds)
-                    if t2 is not None and abs(t2 - theta) > 0.05 * max(abs(theta), abs(c.probe)):
+                    if t2 is not None and abs(t2 - theta) > 0.05 * max(abs(theta), abs(probe)):
                         chi2_, obs2 = real(t2)
                         calibration.append({"theta": round(t2, 5), "chi2": round(chi2_, 3),
                                             "source": "simulator (parabola)"})
@@ -531,16 +552,24 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
             after_twin = obs
     # verification on held-out dynamics
     per_segment = []
-    tss_before, tss_after = {}, {}
+    tss_before, tss_after, tss_floor = {}, {}, {}
     for st in states:
         h = held(st)
         segs = sorted(st.ds.slices)
         aft = after_twin[st.name]
+        v_key = "mean_velocity_cm_s"
+        n_roi = st.meas.values["wetted_area_cm2"] / (st.ds.voxel_m * 100) ** 2
         for i, seg in enumerate(segs):
             key = f"{st.name}/seg{seg}"
-            v_m = st.meas.values["mean_velocity_cm_s"][i, h]
-            b = float(np.nansum((st.base.values["mean_velocity_cm_s"][i, h] - v_m) ** 2))
-            a = float(np.nansum((aft.values["mean_velocity_cm_s"][i, h] - v_m) ** 2))
+            v_m = st.meas.values[v_key][i, h]
+            b = float(np.nansum((st.base.values[v_key][i, h] - v_m) ** 2))
+            a = float(np.nansum((aft.values[v_key][i, h] - v_m) ** 2))
+            # the TSS a perfect model would score: twin and truth are two chaotic runs, which
+            # differ like baseline and replicate, plus the scanner's noise on the ROI mean
+            f = float(np.nansum((st.rep.values[v_key][i, h] - st.base.values[v_key][i, h]) ** 2)
+                      + np.nansum(observation.Protocol.noise_std_cm_s ** 2
+                                  / np.maximum(n_roi[i, h], 1)))
+            tss_floor[key] = round(f, 6)
             zb = np.concatenate([((st.meas.values[k] - st.base.values[k]) / st.sigma[k])[i, h]
                                  for k in OBSERVABLES])
             za = np.concatenate([((st.meas.values[k] - aft.values[k]) / st.sigma[k])[i, h]
@@ -548,6 +577,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
             tss_before[key], tss_after[key] = round(b, 6), round(a, 6)
             per_segment.append({"condition": st.name, "segment": seg,
                                 "tss_before": round(b, 6), "tss_after": round(a, 6),
+                                "tss_noise_floor": round(f, 6),
                                 "chi2_before": round(float(np.nansum(zb ** 2)), 3),
                                 "chi2_after": round(float(np.nansum(za ** 2)), 3),
                                 "n_held_out": int(np.isfinite(zb).sum())})
@@ -576,6 +606,8 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         "tss_before": tss_before, "tss_after": tss_after,
         "tss_before_total": round(sum(tss_before.values()), 6),
         "tss_after_total": round(sum(tss_after.values()), 6),
+        "tss_noise_floor": tss_floor,
+        "tss_noise_floor_total": round(sum(tss_floor.values()), 6),
         "chi2_before_held_out": round(sum(s["chi2_before"] for s in per_segment), 3),
         "chi2_after_held_out": round(sum(s["chi2_after"] for s in per_segment), 3),
         "per_segment": per_segment, "disagreement": dis,

@@ -47,6 +47,7 @@ def score(cases: list[Path], profile: str, out: Path, runs: Path, log=print,
         except Exception as exc:        # one failed case is a result, not the end of the table
             return {"effect": "error", "error": f"{type(exc).__name__}: {exc}", "parameters": {},
                     "warning": None, "tss_before_total": 0.0, "tss_after_total": 0.0,
+                    "tss_noise_floor_total": None,
                     "simulator_runs": {"total": None, "run_this_call": None},
                     "wall_seconds": None}
     verdicts = {cases[0]: verdict(cases[0], jobs)} if cases else {}
@@ -63,6 +64,7 @@ def score(cases: list[Path], profile: str, out: Path, runs: Path, log=print,
                      "warning": v["warning"], "error": v.get("error"),
                      "tss_before": before, "tss_after": after,
                      "tss_reduction": round(1 - after / before, 4) if before > 0 else None,
+                     "tss_noise_floor": v["tss_noise_floor_total"],
                      "simulator_runs": v["simulator_runs"]["total"],
                      "run_this_call": v["simulator_runs"]["run_this_call"],
                      "wall_seconds": v["wall_seconds"]})

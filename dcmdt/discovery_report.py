@@ -108,7 +108,10 @@ def write_page(path: Path, verdict: dict, states, after: dict) -> None:
         f"<p>{html.escape(verdict['warning'])}</p>" if verdict["warning"] else "",
         f"<p>TSS of the mean velocity on held-out dynamics: {verdict['tss_before_total']:.4g} "
         f"before, {verdict['tss_after_total']:.4g} after (cm²/s²); χ² {verdict['chi2_before_held_out']:.4g}"
-        f" → {verdict['chi2_after_held_out']:.4g}.</p>",
+        f" → {verdict['chi2_after_held_out']:.4g}. The noise floor — the TSS a perfect model "
+        f"would score, from the replicate baseline and the scanner's noise — is "
+        f"{verdict['tss_noise_floor_total']:.4g} cm²/s²: a gap at the floor cannot shrink "
+        "further, whatever the model.</p>",
         "<h2>1. Where they disagree</h2>",
         "<p>χ² per degree of freedom of the standardised residual (measurement − twin) / σ, by "
         "segment, phase of the wave at that segment, observable and slice region; flagged "

@@ -6,10 +6,13 @@ All cases share one simulation directory: the baseline, the replicate and the se
 runs are made once, then each named effect costs one or two calibration runs. The truth is
 read only to score (dcmdt.discovery_bench); the discovery never sees it.
 
-Measured (docs/discovery.md): every effect is named and every null case answers none; the
-calibration meets its tolerance and halves the held-out TSS for the timing offset and the tilt,
-not yet for the occlusion scale and the rheology (chaotic particle noise of the 4 mm twin makes
-the chi2 of single calibration runs noisy): that part is a strict expected failure below.
+Measured (docs/discovery.md): every effect is named and every null case answers none. The
+calibration is held to its tolerance and to a closed gap — the held-out TSS at least halves, or
+falls to the noise floor (the TSS a perfect model scores: baseline against replicate plus the
+scanner's noise; 0.53 cm^2/s^2 here, above the TSS of every occlusion, rheology and null case,
+whose mean-velocity gap a 50 % cut cannot resolve) — in 6 of the 8 effect cases; occlusion x 1.15 and
+rheology n 0.5 miss the parameter tolerance (single chaotic calibration runs): strict expected
+failures below.
 """
 from __future__ import annotations
 
@@ -25,7 +28,11 @@ CASES = sorted((ROOT / "data_synthetic" / "discovery_test").iterdir())
 # calibrated theta within this of the truth (theta: rheology 1 - n; occlusion scale - 1;
 # timing s; tilt degrees): a quarter to a half of the smaller magnitude tested
 TOLERANCE = {"rheology": 0.12, "timing_offset_s": 0.25, "occlusion_scale": 0.06, "tilt_deg": 2.5}
-CALIBRATED = ("timing_offset_s", "tilt_deg")      # effects whose calibration is held to it
+# measured misses (docs/discovery.md): each a strict expected failure of the calibration test
+KNOWN_MISSES = {"occlusion_1.15": "calibrated +0.02 for +0.15: the chi2 of single chaotic runs "
+                                  "at theta 0.11 and 0.02 differ by less than their noise",
+                "rheology_0.5": "calibrated at the bound 0.8 for 0.5: one run at 0.8 fit the "
+                                "calibration dynamics better than the probe at 0.7 by chance"}
 
 
 @pytest.fixture(scope="module")
@@ -36,8 +43,9 @@ def scored(tmp_path_factory):
 
 
 def _calibrated(r: dict) -> bool:
-    return (abs(r["theta"] - r["true_theta"]) <= TOLERANCE[r["true_effect"]]
-            and r["tss_after"] <= 0.5 * r["tss_before"])
+    gap_closed = (r["tss_after"] <= 0.5 * r["tss_before"]
+                  or r["tss_after"] <= r["tss_noise_floor"])
+    return abs(r["theta"] - r["true_theta"]) <= TOLERANCE[r["true_effect"]] and gap_closed
 
 
 @pytest.mark.parametrize("case", [c.name for c in CASES])
@@ -48,13 +56,11 @@ def test_discovery_names_the_hidden_effect(scored, case):
         assert r["warning"] is None and r["theta"] is None
         return
     assert r["theta"] * r["true_theta"] > 0, r          # the right direction
-    if r["true_effect"] in CALIBRATED:
-        # within the tolerance, and the gap on the held-out dynamics at least halves
-        assert _calibrated(r), r
 
 
-@pytest.mark.xfail(strict=True, reason="occlusion scale and rheology: the simulator calibration "
-                   "misses the tolerance or the 50 % TSS reduction in 3 of 4 cases (measured; "
-                   "docs/discovery.md)")
-def test_every_effect_is_calibrated_and_halves_the_gap(scored):
-    assert all(_calibrated(r) for r in scored.values() if r["true_effect"] != "none")
+@pytest.mark.parametrize("case", [
+    pytest.param(c.name, marks=pytest.mark.xfail(strict=True, reason=KNOWN_MISSES[c.name]))
+    if c.name in KNOWN_MISSES else c.name
+    for c in CASES if not c.name.startswith("null")])
+def test_calibration_meets_its_tolerance_and_closes_the_gap(scored, case):
+    assert _calibrated(scored[case]), scored[case]
