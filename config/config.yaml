@@ -195,3 +195,44 @@ discovery:
   # real-simulator calibration runs after the linear estimate (1 or 2)
   calibration_runs: 2
   seed_offset_replicate: 1             # the replicate baseline (noise floor) uses seed + this
+
+# The 2D partially filled channel (issue 7; Alexiadis et al., the second paper; docs/channel.md).
+# 2D: masses and forces per metre of depth. Deviations from the paper's appendix A5 are marked.
+channel:
+  geometry:
+    pockets: 10                      # N + 1 (paper)
+    pocket_length_m: 0.02            # b (paper)
+    pocket_depth_m: 0.004            # ours: below the sweep's lowest level (0.46 cm)
+    fluid_spacing_m: 1.0e-3          # paper 2.5e-4 (16x fewer particles; docs/channel.md)
+    membrane_spacing_m: 1.0e-3
+    wall_height_m: 0.03              # the closed wall left of pocket 0
+  physics:
+    rho0_kg_m3: 1000.0               # paper
+    c0_m_s: 5.0                      # paper 1.0 compresses the fluid ~8 % under gravity (SPEC 5)
+    h_over_spacing: 2.4              # kernel support / spacing (as the 3D twin; paper h = spacing)
+    cfl: 0.25
+    gravity_m_s2: 9.81
+    bond_eps_j: 1.0e-2               # paper k_b 1e-4 J leaks at 1 mm spacing (measured)
+    bond_rmax_over_r0: 1.8           # paper r_max / r0
+    angle_k_j: 8.0e-5                # paper k_a
+    repulsion_k_j: null              # paper K 1e-10 J; null = sized to hold the fluid column
+    repulsion_safety: 4.0
+    repulsion_range_over_spacing: 1.5  # paper r* = spacing
+    wall_sph_mass_fraction: 0.35
+    tether_n_m: 400.0                # ours: holds the pockets' shape under the fluid
+    membrane_damping_kg_s: 1.3       # the tether's critical damping
+    settle_s: 0.3
+    settle_damping_per_s: 200.0
+    push_force_per_uplift_n_m: 530.0 # measured: 5.0 N lifted a pocket's centre 9.4 mm
+  run:
+    nu_m2_s: 1.0e-4
+    level_m: 0.0081                  # L (paper levels 0.46, 0.81, 1.11, 1.57 cm)
+    uplift_m: 0.01                   # h (paper ~1 cm, 0.88-1.16)
+    wave_speed_m_s: 0.1              # V_w (paper 4.3-26.1 cm/s)
+    wave: old                        # old: Table 1; new: Table 3
+    waves: 10                        # paper: 10 per run
+    output_interval_s: 0.05
+    tracer_pockets: [0]              # pocket 0 (and 5: the paper's red particles)
+    tracer_nu_m2_s: null             # tracers' own viscosity (paper: 1e-6 in a 500e-6 fluid)
+    density_bound: 0.25              # local squeeze at the weir as the last pocket lifts
+    seed: 1

@@ -223,6 +223,71 @@ properties:
       signature_snr_min: {type: number, minimum: 0}
       calibration_runs: {type: integer, minimum: 1, maximum: 2}
       seed_offset_replicate: {type: integer, minimum: 1}
+  channel:
+    type: object
+    additionalProperties: false
+    required: [geometry, physics, run]
+    properties:
+      geometry:
+        type: object
+        additionalProperties: false
+        required: [pockets, pocket_length_m, pocket_depth_m, fluid_spacing_m, membrane_spacing_m,
+                   wall_height_m]
+        properties:
+          pockets: {type: integer, minimum: 2}
+          pocket_length_m: {type: number, exclusiveMinimum: 0}
+          pocket_depth_m: {type: number, exclusiveMinimum: 0}
+          fluid_spacing_m: {type: number, exclusiveMinimum: 0}
+          membrane_spacing_m: {type: number, exclusiveMinimum: 0}
+          wall_height_m: {type: number, exclusiveMinimum: 0}
+      physics:
+        type: object
+        additionalProperties: false
+        required: [rho0_kg_m3, c0_m_s, h_over_spacing, cfl, gravity_m_s2, bond_eps_j,
+                   bond_rmax_over_r0, angle_k_j, repulsion_k_j, repulsion_safety,
+                   repulsion_range_over_spacing, wall_sph_mass_fraction, tether_n_m,
+                   membrane_damping_kg_s, settle_s, settle_damping_per_s,
+                   push_force_per_uplift_n_m]
+        properties:
+          rho0_kg_m3: {type: number, exclusiveMinimum: 0}
+          c0_m_s: {type: number, exclusiveMinimum: 0}
+          h_over_spacing: {type: number, exclusiveMinimum: 1}
+          cfl: {type: number, exclusiveMinimum: 0, maximum: 1}
+          gravity_m_s2: {type: number, minimum: 0}
+          bond_eps_j: {type: number, exclusiveMinimum: 0}
+          bond_rmax_over_r0: {type: number, exclusiveMinimum: 0}
+          angle_k_j: {type: number, minimum: 0}
+          repulsion_k_j: {oneOf: [{type: number, exclusiveMinimum: 0}, {type: "null"}]}
+          repulsion_safety: {type: number, exclusiveMinimum: 0}
+          repulsion_range_over_spacing: {type: number, exclusiveMinimum: 0}
+          wall_sph_mass_fraction: {type: number, minimum: 0, maximum: 1}
+          tether_n_m: {type: number, minimum: 0}
+          membrane_damping_kg_s: {type: number, minimum: 0}
+          settle_s: {type: number, minimum: 0}
+          settle_damping_per_s: {type: number, minimum: 0}
+          push_force_per_uplift_n_m: {type: number, exclusiveMinimum: 0}
+      run:
+        type: object
+        additionalProperties: false
+        required: [nu_m2_s, level_m, uplift_m, wave_speed_m_s, wave, waves, output_interval_s,
+                   tracer_pockets, tracer_nu_m2_s, density_bound, seed]
+        properties:
+          nu_m2_s: {type: number, exclusiveMinimum: 0}
+          level_m: {type: number, exclusiveMinimum: 0}
+          uplift_m: {type: number, exclusiveMinimum: 0}
+          wave_speed_m_s: {type: number, exclusiveMinimum: 0}
+          wave: {enum: [old, new]}
+          waves: {type: number, exclusiveMinimum: 0}
+          output_interval_s: {type: number, exclusiveMinimum: 0}
+          tracer_pockets:
+            type: array
+            minItems: 1
+            maxItems: 2
+            uniqueItems: true
+            items: {type: integer, minimum: 0}
+          tracer_nu_m2_s: {oneOf: [{type: number, exclusiveMinimum: 0}, {type: "null"}]}
+          density_bound: {type: number, exclusiveMinimum: 0}
+          seed: {type: integer}
   workflow:
     type: object
     additionalProperties: false

@@ -61,6 +61,17 @@ def _segments(text: str) -> tuple[int, ...]:
     return values
 
 
+def _pockets(text: str) -> tuple[int, ...]:
+    try:
+        values = tuple(int(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        values = ()
+    if not values or min(values) < 0 or len(set(values)) != len(values) or len(values) > 2:
+        raise argparse.ArgumentTypeError(f"value {text!r}; allowed: one or two distinct pocket "
+                                         "numbers >= 0, comma-separated, e.g. 0 or 0,5")
+    return values
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str):  # exit 2 with the message alone (no usage dump)
         self.exit(2, f"dcmdt: error: {message}\n")
@@ -177,7 +188,62 @@ def build_parser() -> argparse.ArgumentParser:
     mt.add_argument("--shear-convention", choices=("central", "paper"), default="central",
                     help="central: dv = (v[i+1] - v[i-1]) / 2L (correct, default); paper: / L "
                          "(the paper's eqs. 16-17)")
+    ch = sub.add_parser("channel", help="the 2D partially filled channel (Alexiadis): one run "
+                                        "and its tracer analysis")
+    ch.add_argument("--profile", default="quick", choices=PROFILES)
+    ch.add_argument("--nu", type=_positive_float("--nu"), default=None,
+                    help="kinematic viscosity in m^2/s (default: the profile's)")
+    ch.add_argument("--level", type=_positive_float("--level"), default=None,
+                    help="fluid level L above the pocket bottom in m")
+    ch.add_argument("--uplift", type=_positive_float("--uplift"), default=None,
+                    help="target membrane uplift h in m")
+    ch.add_argument("--wave-speed", type=_positive_float("--wave-speed"), default=None,
+                    help="V_w in m/s")
+    ch.add_argument("--wave", choices=("old", "new"), default=None,
+                    help="old: Table 1 (the experiments'), new: Table 3 (5 sub-period hold)")
+    ch.add_argument("--waves", type=_positive_float("--waves"), default=None)
+    ch.add_argument("--tracers", type=_pockets, default=None,
+                    help="pockets whose fluid is traced, e.g. 0 or 0,5")
+    ch.add_argument("--tracer-nu", type=_positive_float("--tracer-nu"), default=None,
+                    help="the tracers' own kinematic viscosity in m^2/s")
+    ch.add_argument("--ranks", type=_ranks, default=1, help="MPI ranks")
+    ch.add_argument("--out", required=True, type=Path)
+    ch.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a config key, e.g. --set channel.physics.c0_m_s=8")
+    ch.add_argument("--quiet", action="store_true")
     return parser
+
+
+def _channel(args) -> int:
+    from .channel.run import analyse, run_channel
+    from .channel.setup import channel_run
+    from .runner import SimulationUnstable
+    run: dict = {}
+    for key, val in (("nu_m2_s", args.nu), ("level_m", args.level), ("uplift_m", args.uplift),
+                     ("wave_speed_m_s", args.wave_speed), ("wave", args.wave),
+                     ("waves", args.waves), ("tracer_nu_m2_s", args.tracer_nu),
+                     ("tracer_pockets", [k for k in args.tracers] if args.tracers else None)):
+        if val is not None:
+            run[key] = val
+    overrides: dict = {"channel": {"run": run}}
+    for item in args.set:
+        overrides = _merge(overrides, _set_override(item))
+    cfg = load_config(args.profile, overrides)
+    r = channel_run(cfg)
+    try:
+        status = run_channel(r, args.out, ranks=args.ranks, quiet=args.quiet,
+                             config=cfg["channel"])
+    except SimulationUnstable as exc:
+        print(f"dcmdt: simulation stopped: {exc}", file=sys.stderr)
+        return 3
+    m = analyse(args.out)
+    print(json.dumps({"status": status["status"], "uplift_m": status["uplift_m"],
+                      "deleted_overflow": status["deleted_overflow"],
+                      "wall_seconds": status["wall_seconds"],
+                      "tracer_groups": {k: {q: v[q] for q in ("u_F_m_s", "alpha", "u_P_m_s",
+                                                               "Re", "mode")}
+                                        for k, v in m["tracer_groups"].items()}}))
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -219,6 +285,8 @@ def main(argv: list[str] | None = None) -> int:
                              | {"verdict": str(args.out / "verdict.json"),
                                 "simulator_runs": v["simulator_runs"]["total"]}))
             return 0
+        if args.command == "channel":
+            return _channel(args)
         if args.command in ("observe", "metrics"):
             from .analysis import run_command
             return run_command(args)

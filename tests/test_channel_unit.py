@@ -129,3 +129,39 @@ def test_pocket_counts_and_pet_profile():
     assert c.sum() == len(x) + 2
     p = an.pet_profile(c[:-1], normalise_first=0.2)
     assert p[0] == pytest.approx(0.2) and p.sum() == pytest.approx(1.0)
+
+
+def test_channel_config_is_checked_before_any_run():
+    """A level at or below the folds and a tracer pocket outside the channel stop with the
+    key, the value and what is allowed (dcmdt.channel.setup)."""
+    from dcmdt.channel.setup import channel_run
+    from dcmdt.config import ConfigError, load_config
+
+    with pytest.raises(ConfigError, match=r"channel\.run\.level_m.*0\.003.*above the pocket depth"):
+        channel_run(load_config("test", {"channel": {"run": {"level_m": 0.003}}}))
+    with pytest.raises(ConfigError, match=r"channel\.run\.tracer_pockets.*\[0, 12\].*0 \.\.\. 9"):
+        channel_run(load_config("test", {"channel": {"run": {"tracer_pockets": [0, 12]}}}))
+    r = channel_run(load_config("test"))
+    assert r.wave.period_s == pytest.approx(23 * r.wave.subperiod_s)
+    assert r.wave.speed_m_s == pytest.approx(0.1)
+    assert r.physics.push_force_n == pytest.approx(0.01 * 530.0)
+
+
+def test_channel_geometry_has_no_overlaps_and_counts():
+    """Particles at least 0.6 spacing apart, fluid clear of the walls by the repulsion range's
+    spacing, tracers = the fluid of pocket 0, one bond/angle type per distinct rest value."""
+    from scipy.spatial import cKDTree
+
+    from dcmdt.channel.geometry import FLUID, ChannelGeometry, build
+    g = ChannelGeometry()
+    p = build(g, (0, 5))
+    d, _ = cKDTree(p.position_m).query(p.position_m, k=2)
+    assert d[:, 1].min() > 0.6 * g.membrane_spacing_m
+    fluid = p.atom_type == FLUID
+    dw, _ = cKDTree(p.position_m[~fluid]).query(p.position_m[fluid])
+    assert dw.min() >= 0.999 * g.fluid_spacing_m
+    x = p.position_m[:, 0]
+    in0 = fluid & (np.abs(x) < g.pocket_length_m / 2)
+    assert ((p.tracer == 1) == in0).all()
+    assert (p.tracer == 2).sum() > 0
+    assert p.bonds[:, 0].max() == len(p.bond_length_m)

@@ -21,3 +21,6 @@ workflow:
 discovery:
   duration_s: 8.0                      # fast wave: segments 1 and 2 relax and contract
   calibration_runs: 2
+channel:
+  run:
+    waves: 2                           # two waves at V_w = 10 cm/s (about 2 min on one core)
