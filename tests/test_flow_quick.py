@@ -1,6 +1,8 @@
-"""Flow physics on the `quick` profile (SPEC 1.6; issue 2, items 3 and 5): three full waves.
+"""Flow physics on the `quick` profile (SPEC 1.6; issue 2, items 3 and 5).
 
-LOVIS/slow, HIVIS/slow and LOVIS/fast at fill 0.6, each run once (about 2-5 min on 2 cores).
+LOVIS/slow and HIVIS/slow up to the end of segment 6's local contraction episode (48 s of
+wave: the slice whose peaks the tests read, released at 47.1 s), and LOVIS/fast over its whole
+wave (36 s), fill 0.6, each run once on 2 ranks (about 3 + 3 + 2.5 min on 2 cores).
 Slice means are interval-averaged from positions and smoothed over 1 s (`dcmdt.metrics`), so
 that particle noise does not decide a peak; the peaks are those of segment 6's local
 contraction episode (relaxation start to the return to its neutral lumen).
@@ -21,17 +23,18 @@ from .conftest import simulate
 
 pytestmark = [pytest.mark.lammps, pytest.mark.slow]
 
-CASES = {"LOVIS_slow": ("LOVIS", "slow"), "HIVIS_slow": ("HIVIS", "slow"),
-         "LOVIS_fast": ("LOVIS", "fast")}
+# name: (fluid, speed, seconds of wave simulated; None = the whole wave)
+CASES = {"LOVIS_slow": ("LOVIS", "slow", 48.0), "HIVIS_slow": ("HIVIS", "slow", 48.0),
+         "LOVIS_fast": ("LOVIS", "fast", None)}
 
 
 @pytest.fixture(scope="session")
 def quick_runs(runs_dir):
     out = {}
-    for name, (fluid, speed) in CASES.items():
+    for name, (fluid, speed, duration) in CASES.items():
         d = runs_dir / f"quick_{name}"
         simulate(d, "--profile", "quick", "--fluid", fluid, "--speed", speed, "--fill", "0.6",
-                 "--ranks", "2")
+                 "--ranks", "2", *(("--duration", f"{duration:g}") if duration else ()))
         out[name] = d
     return out
 
@@ -70,16 +73,23 @@ def test_fast_wave_stronger_backflow(quick_runs):
 
 @pytest.mark.parametrize("name", ["LOVIS_slow", "LOVIS_fast"])
 def test_every_segment_tracks_the_schedule(quick_runs, name):
+    """Every segment whose relaxation and contraction fall within the run (slow: 1 to 6;
+    fast: all ten) reaches the targets -0.2 and +0.6 within 0.05."""
     speed = CASES[name][1]
     p = resolve(load_config("quick", {"run": {"speed": speed}}))
     sch = schedule_for(p.motility, p.geometry)
     wd = pd.read_csv(quick_runs[name] / "wall_displacement.csv")
+    checked = 0
     for k in range(1, 11):
+        ev = sch.events(k)
+        if ev["contracted_s"] > wd.time_s.max():
+            continue
         d = wd[wd.segment == k]
         t, occ = d.time_s.to_numpy(), d.occlusion.to_numpy()
-        ev = sch.events(k)
         assert occ[np.argmin(abs(t - ev["contracted_s"]))] == pytest.approx(0.60, abs=0.05), k
         assert occ[np.argmin(abs(t - ev["relaxed_s"]))] == pytest.approx(-0.20, abs=0.05), k
+        checked += 1
+    assert checked == (6 if speed == "slow" else 10)
 
 
 def test_runs_are_healthy(quick_runs):
@@ -91,14 +101,16 @@ def test_runs_are_healthy(quick_runs):
 
 
 def test_scanner_mean_agrees_with_twin_windows(quick_runs, tmp_path):
-    """Issue 4: the quick LOVIS/slow run through `dcmdt observe` (noise on) and `dcmdt metrics`:
-    per 2 s dynamic, the MRI-resolution ROI mean velocity against the twin's slice mean
-    averaged over the same window. Noise alone would allow 3e-4 cm/s (6.4e-3 / sqrt(~500
-    voxels)); the rest is partial volume: the scanner sees the SPH field (kernel support
-    9.6 mm at quick, integrated over the slab) through a 0.5-fill ROI, the twin counts particle
-    centres in a sharp 8 mm slab. Measured on this run: bias -0.003 to -0.014 cm/s, rms
-    0.017-0.037 cm/s, largest 0.13 cm/s (docs/observation.md); held to bias <= 0.03, rms
-    <= 0.06, every dynamic <= 0.2 cm/s, flow-rate ratio 0.7-1.1 at segments 2 and 6."""
+    """Issue 4: the quick LOVIS/slow run (48 s) through `dcmdt observe` (noise on) and
+    `dcmdt metrics`: per 2 s dynamic, the MRI-resolution ROI mean velocity against the twin's
+    slice mean averaged over the same window. Noise alone would allow 3e-4 cm/s (6.4e-3 /
+    sqrt(~500 voxels)); the rest is partial volume: the scanner sees the SPH field (kernel
+    support 9.6 mm at quick, integrated over the slab) through a 0.5-fill ROI, the twin counts
+    particle centres in a sharp 8 mm slab. Measured on the first 24 dynamics of a quick run
+    (slices 2 / 6 / 10): bias -0.003 / -0.007 / 0.001 cm/s, rms 0.040 / 0.032 / 0.003 cm/s,
+    largest 0.099 cm/s, flow-rate ratio 0.83 / 0.90 at segments 2 / 6 (docs/observation.md);
+    held to bias <= 0.03, rms <= 0.06, every dynamic <= 0.2 cm/s, flow-rate ratio 0.7-1.1 at
+    segments 2 and 6."""
     from .conftest import run_cli
     run = quick_runs["LOVIS_slow"]
     run_cli("observe", "--run", str(run), "--out", str(tmp_path / "mri"))
