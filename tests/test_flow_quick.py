@@ -73,8 +73,8 @@ def test_fast_wave_stronger_backflow(quick_runs):
 
 @pytest.mark.parametrize("name", ["LOVIS_slow", "LOVIS_fast"])
 def test_every_segment_tracks_the_schedule(quick_runs, name):
-    """Every segment whose relaxation and contraction fall within the run (slow: 1 to 6;
-    fast: all ten) reaches the targets -0.2 and +0.6 within 0.05."""
+    """Every segment whose relaxation and contraction fall within the run (slow, 48 s: 1 to 7,
+    segment 7 peaks at 47.1 s; fast: all ten) reaches the targets -0.2 and +0.6 within 0.05."""
     speed = CASES[name][1]
     p = resolve(load_config("quick", {"run": {"speed": speed}}))
     sch = schedule_for(p.motility, p.geometry)
@@ -89,7 +89,7 @@ def test_every_segment_tracks_the_schedule(quick_runs, name):
         assert occ[np.argmin(abs(t - ev["contracted_s"]))] == pytest.approx(0.60, abs=0.05), k
         assert occ[np.argmin(abs(t - ev["relaxed_s"]))] == pytest.approx(-0.20, abs=0.05), k
         checked += 1
-    assert checked == (6 if speed == "slow" else 10)
+    assert checked == (7 if speed == "slow" else 10)
 
 
 def test_runs_are_healthy(quick_runs):
