@@ -81,25 +81,25 @@ def build(g: ChannelGeometry, tracer_pockets: tuple[int, ...] = (0,)) -> Channel
     b, half, dm = g.pocket_length_m, g.pocket_length_m / 2, g.membrane_spacing_m
     pos, typ, pocket = [], [], []
     layer_index = {}                      # (pocket, layer, i) -> atom index
+    points_in = {}                        # pocket -> points per layer
     for k in range(g.n_last + 1):
         inner, normal = _pocket_points(k * b, half, g.pocket_depth_m, dm)
-        n = inner.shape[0]
+        n = points_in[k] = inner.shape[0]
         for j in range(g.layers):
             pts = inner + j * dm * normal
             for i in range(n):
                 at_fold = i == 0 or i == n - 1
                 if at_fold and k > 0 and i == 0:       # shared fold: pocket k-1's last point
-                    layer_index[(k, j, i)] = layer_index[(k - 1, j, n_prev - 1)]
+                    layer_index[(k, j, i)] = layer_index[(k - 1, j, points_in[k - 1] - 1)]
                     continue
                 layer_index[(k, j, i)] = len(pos)
                 pos.append(pts[i])
                 typ.append(RIGID if at_fold else DRIVEN)
                 pocket.append(k)
-        n_prev = n
     # bonds along each layer and across layers; angles (along, vertex, across) and along-chain
     bonds, angles = [], []
     for k in range(g.n_last + 1):
-        n = sum(1 for key in layer_index if key[0] == k and key[1] == 0)
+        n = points_in[k]
         for j in range(g.layers):
             for i in range(n - 1):
                 bonds.append((layer_index[(k, j, i)], layer_index[(k, j, i + 1)]))

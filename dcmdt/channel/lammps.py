@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .geometry import DRIVEN, FLUID, PASSIVE, RIGID, ChannelGeometry, ChannelParticles
+from .geometry import DRIVEN, PASSIVE, RIGID, ChannelGeometry, ChannelParticles
 from .wave import ChannelWave
 
 

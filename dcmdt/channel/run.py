@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import csv
 import glob
+import json
 import math
 import os
 import re
@@ -182,7 +183,7 @@ def _frames(out: Path, kind: str) -> list[tuple[int, np.ndarray]]:
 
 def analyse(out: Path) -> dict:
     """The paper's analyses of one complete run (channel_metrics.json)."""
-    status = __import__("json").loads((Path(out) / "run.json").read_text())
+    status = json.loads((Path(out) / "run.json").read_text())
     par = status["parameters"]
     g = ChannelGeometry(**par["geometry"])
     wave = ChannelWave(**{k: par["wave"][k] for k in ("n_last", "subperiod_s",
