@@ -5,6 +5,7 @@
 #   snakemake --cores 2 regress                  # compare with tests/golden/<profile>/
 #   snakemake --cores 2 synthetic                # regenerate data_synthetic/<profile>/ (truth runs)
 #   snakemake --cores 2 discover                 # dcmdt discover on every data_synthetic/ set
+#   snakemake --cores 2 channel                  # the 2D channel sweep and its report section
 #
 # The configuration is dcmdt's own (config/config.yaml + config/profiles/<profile>.yaml),
 # validated against config/schema.yaml before any job; `--config KEY=VALUE` overrides keys.
@@ -20,6 +21,7 @@ include: "workflow/rules/observe.smk"
 include: "workflow/rules/analyse.smk"
 include: "workflow/rules/report.smk"
 include: "workflow/rules/discover.smk"
+include: "workflow/rules/channel.smk"
 
 
 rule all:

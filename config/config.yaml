@@ -205,7 +205,7 @@ channel:
     pocket_depth_m: 0.004            # ours: below the sweep's lowest level (0.46 cm)
     fluid_spacing_m: 1.0e-3          # paper 2.5e-4 (16x fewer particles; docs/channel.md)
     membrane_spacing_m: 1.0e-3
-    wall_height_m: 0.03              # the closed wall left of pocket 0
+    wall_height_m: 0.06              # the closed wall left of pocket 0 (the fast waves splash 3 cm)
   physics:
     rho0_kg_m3: 1000.0               # paper
     c0_m_s: 5.0                      # paper 1.0 compresses the fluid ~8 % under gravity (SPEC 5)
@@ -216,7 +216,7 @@ channel:
     bond_rmax_over_r0: 1.8           # paper r_max / r0
     angle_k_j: 8.0e-5                # paper k_a
     repulsion_k_j: null              # paper K 1e-10 J; null = sized to hold the fluid column
-    repulsion_safety: 4.0
+    repulsion_safety: 10.0           # x the column's pressure; 4 let V_w 20 cm/s through (measured)
     repulsion_range_over_spacing: 1.5  # paper r* = spacing
     wall_sph_mass_fraction: 0.35
     tether_n_m: 400.0                # ours: holds the pockets' shape under the fluid
@@ -236,3 +236,26 @@ channel:
     tracer_nu_m2_s: null             # tracers' own viscosity (paper: 1e-6 in a 500e-6 fluid)
     density_bound: 0.25              # local squeeze at the weir as the last pocket lifts
     seed: 1
+  # `snakemake --cores 2 channel`: every run of the sweep (each a set of channel.run keys over
+  # the run above; `grid` adds the cartesian product of its lists), channel_metrics.json over
+  # them and the report's channel section. The default is a reduced sweep that spans Re ~ 0.1-1
+  # on 2 cores in <= 30 min (docs/channel.md); the paper's 104 runs are the `paper` profile's.
+  sweep:
+    waves: 6                         # paper 10; 6 is the fewest the u_F window search reads
+    tracer_pockets: [0, 5]           # the paper's white and red particles
+    runs:
+      - {}                                            # nu 1e-4, L 0.81 cm, V_w 10 cm/s, old wave
+      - {nu_m2_s: 3.0e-5}
+      - {nu_m2_s: 2.0e-5}
+      - {nu_m2_s: 3.0e-4}
+      - {nu_m2_s: 5.0e-4}                             # the paper's matched case (Figure 13a)
+      - {nu_m2_s: 5.0e-4, tracer_nu_m2_s: 1.0e-5}     # mismatch (paper 1e-6: unstable here)
+      - {level_m: 0.0111}
+      - {level_m: 0.0046}
+      - {wave_speed_m_s: 0.2}
+      - {wave_speed_m_s: 0.2, nu_m2_s: 3.0e-5}
+      - {wave: new}                                   # Table 3 (Figure 11)
+      - {wave: new, nu_m2_s: 3.0e-5}
+    grid: null
+    ranks: 1                         # MPI ranks per run (the runs go side by side)
+    resources: {mem_mb: 1000, runtime_min: 30}

@@ -226,7 +226,7 @@ properties:
   channel:
     type: object
     additionalProperties: false
-    required: [geometry, physics, run]
+    required: [geometry, physics, run, sweep]
     properties:
       geometry:
         type: object
@@ -288,6 +288,50 @@ properties:
           tracer_nu_m2_s: {oneOf: [{type: number, exclusiveMinimum: 0}, {type: "null"}]}
           density_bound: {type: number, exclusiveMinimum: 0}
           seed: {type: integer}
+      sweep:
+        type: object
+        additionalProperties: false
+        required: [waves, tracer_pockets, runs, grid, ranks, resources]
+        properties:
+          waves: {type: number, exclusiveMinimum: 0}
+          tracer_pockets:
+            type: array
+            minItems: 1
+            maxItems: 2
+            uniqueItems: true
+            items: {type: integer, minimum: 0}
+          runs:
+            type: array
+            items:
+              type: object
+              additionalProperties: false
+              properties:
+                nu_m2_s: {type: number, exclusiveMinimum: 0}
+                level_m: {type: number, exclusiveMinimum: 0}
+                uplift_m: {type: number, exclusiveMinimum: 0}
+                wave_speed_m_s: {type: number, exclusiveMinimum: 0}
+                wave: {enum: [old, new]}
+                tracer_nu_m2_s: {oneOf: [{type: number, exclusiveMinimum: 0}, {type: "null"}]}
+          grid:
+            oneOf:
+              - {type: "null"}
+              - type: object
+                additionalProperties: false
+                properties:
+                  nu_m2_s: {type: array, minItems: 1, items: {type: number, exclusiveMinimum: 0}}
+                  level_m: {type: array, minItems: 1, items: {type: number, exclusiveMinimum: 0}}
+                  uplift_m: {type: array, minItems: 1, items: {type: number, exclusiveMinimum: 0}}
+                  wave_speed_m_s: {type: array, minItems: 1,
+                                   items: {type: number, exclusiveMinimum: 0}}
+                  wave: {type: array, minItems: 1, items: {enum: [old, new]}}
+          ranks: {type: integer, minimum: 1}
+          resources:
+            type: object
+            additionalProperties: false
+            required: [mem_mb, runtime_min]
+            properties:
+              mem_mb: {type: integer, minimum: 1}
+              runtime_min: {type: integer, minimum: 1}
   workflow:
     type: object
     additionalProperties: false

@@ -12,8 +12,9 @@ import sys
 from pathlib import Path
 
 from . import geometry as geo
-from .config import (PROFILES, ConfigError, load_config, merge_overrides as _merge,
-                     motility_preset, resolve, set_override as _set_override)
+from .config import (PROFILES, ConfigError, config_hash, load_config,
+                     merge_overrides as _merge, motility_preset, resolve,
+                     set_override as _set_override)
 from .effects import effect_override
 
 
@@ -211,11 +212,14 @@ def build_parser() -> argparse.ArgumentParser:
     ch.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a config key, e.g. --set channel.physics.c0_m_s=8")
     ch.add_argument("--quiet", action="store_true")
+    ch.add_argument("--reuse", action="store_true",
+                    help="the workflow's: keep a complete run of this config in --out (analyse "
+                         "it again); discard anything else there and run afresh")
     return parser
 
 
 def _channel(args) -> int:
-    from .channel.run import analyse, run_channel
+    from .channel.run import analyse, reusable, run_channel
     from .channel.setup import channel_run
     from .runner import SimulationUnstable
     run: dict = {}
@@ -230,9 +234,13 @@ def _channel(args) -> int:
         overrides = _merge(overrides, _set_override(item))
     cfg = load_config(args.profile, overrides)
     r = channel_run(cfg)
+    keep, action = (reusable(args.out, config_hash(cfg["channel"])) if args.reuse
+                    else (False, "started"))
+    print(f"dcmdt channel: run {args.out}: {action}", file=sys.stderr)
     try:
-        status = run_channel(r, args.out, ranks=args.ranks, quiet=args.quiet,
-                             config=cfg["channel"])
+        status = (json.loads((args.out / "run.json").read_text()) if keep else
+                  run_channel(r, args.out, ranks=args.ranks, quiet=args.quiet,
+                              config=cfg["channel"]))
     except SimulationUnstable as exc:
         print(f"dcmdt: simulation stopped: {exc}", file=sys.stderr)
         return 3

@@ -260,10 +260,18 @@ def build(out_html: Path, result: dict, tss: pd.DataFrame, metric_dirs: dict, ru
                      "data noise seed": dm.get("provenance", {}).get("noise_seed")})
     parts.append(f"<h2>Provenance</h2><p>workflow config hash <code>{config_hash}</code>, "
                  f"profile {html.escape(profile)}.</p>" + _table(pd.DataFrame(prov)))
+    parts.append("<h2>The 2D channel (second paper)</h2><p>Alexiadis et al.'s partially filled "
+                 "channel is its own section, <a href='channel.html'>channel.html</a>, built by "
+                 "<code>snakemake --cores 2 channel</code> (docs/channel.md).</p>")
+    write_page(out_html, f"dcmdt validation {profile}", parts)
+
+
+def write_page(out_html: Path, title: str, parts: list[str]) -> None:
+    """One self-contained HTML page of the report (figures inlined)."""
     style = ("<style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
              "table.t{border-collapse:collapse;font-size:12px}table.t td,table.t th"
              "{border-bottom:1px solid #ccc;padding:2px 6px}img{max-width:100%}</style>")
     out_html.parent.mkdir(parents=True, exist_ok=True)
-    out_html.write_text("<!doctype html><html><head><meta charset='utf-8'><title>dcmdt "
-                        f"validation {html.escape(profile)}</title>{style}</head><body>"
+    out_html.write_text("<!doctype html><html><head><meta charset='utf-8'><title>"
+                        f"{html.escape(title)}</title>{style}</head><body>"
                         + "\n".join(parts) + "</body></html>\n")

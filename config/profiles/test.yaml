@@ -24,3 +24,6 @@ discovery:
 channel:
   run:
     waves: 2                           # two waves at V_w = 10 cm/s (about 2 min on one core)
+  sweep:
+    waves: 2                           # the old and the new wave side by side (~2 min, 2 cores)
+    runs: [{}, {wave: new}]

@@ -16,6 +16,7 @@ import json
 import math
 import os
 import re
+import shutil
 import signal
 import subprocess
 import time
@@ -85,6 +86,24 @@ def _check(row: dict, n0: int, rho0: float, bound: float, settle_steps: int) -> 
         return (f"density deviation {dev:.3f} beyond its bound {bound} at step {step}; likely "
                 "remedy: a higher speed of sound (c0_m_s) or a smaller time step")
     return None
+
+
+def reusable(out: Path, cfg_hash: str) -> tuple[bool, str]:
+    """The workflow's rule for a run directory: a complete run of this configuration is kept
+    (analysed again, not rerun); anything else there (a run killed or failed part-way, or a
+    complete run of another configuration) is discarded, so that a partial run is never taken
+    for a complete one. A channel run is minutes long: the sweep's checkpoint is the run."""
+    out = Path(out)
+    path = out / "run.json"
+    if not out.exists():
+        return False, "started"
+    status = json.loads(path.read_text()) if path.exists() else {}
+    if status.get("status") == "complete" and status.get("config_hash") == cfg_hash:
+        return True, "complete already (same config hash): analysed, not rerun"
+    why = (f"status {status.get('status', 'absent')}" if status.get("status") != "complete"
+           else f"complete run of config hash {status.get('config_hash')}, wanted {cfg_hash}")
+    shutil.rmtree(out)
+    return False, f"started afresh ({why} discarded)"
 
 
 def run_channel(r: ChannelRun, out: Path, ranks: int = 1, quiet: bool = False,
