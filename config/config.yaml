@@ -234,7 +234,9 @@ channel:
     output_interval_s: 0.05
     tracer_pockets: [0]              # pocket 0 (and 5: the paper's red particles)
     tracer_nu_m2_s: null             # tracers' own viscosity (paper: 1e-6 in a 500e-6 fluid)
-    density_bound: 0.25              # local squeeze at the weir as the last pocket lifts
+    density_bound: 0.5               # the most compressed particle: squeezes at the weir as the
+                                     # last pocket lifts reach 0.25 (measured, nu 3e-5)
+    compressed_fraction_bound: 0.05  # fluid compressed by > 5 %: a drift (hydrostatic: 0.3 %)
     seed: 1
   # `snakemake --cores 2 channel`: every run of the sweep (each a set of channel.run keys over
   # the run above; `grid` adds the cartesian product of its lists), channel_metrics.json over

@@ -270,7 +270,8 @@ properties:
         type: object
         additionalProperties: false
         required: [nu_m2_s, level_m, uplift_m, wave_speed_m_s, wave, waves, output_interval_s,
-                   tracer_pockets, tracer_nu_m2_s, density_bound, seed]
+                   tracer_pockets, tracer_nu_m2_s, density_bound, compressed_fraction_bound,
+                   seed]
         properties:
           nu_m2_s: {type: number, exclusiveMinimum: 0}
           level_m: {type: number, exclusiveMinimum: 0}
@@ -287,6 +288,7 @@ properties:
             items: {type: integer, minimum: 0}
           tracer_nu_m2_s: {oneOf: [{type: number, exclusiveMinimum: 0}, {type: "null"}]}
           density_bound: {type: number, exclusiveMinimum: 0}
+          compressed_fraction_bound: {type: number, exclusiveMinimum: 0, maximum: 1}
           seed: {type: integer}
       sweep:
         type: object

@@ -11,6 +11,7 @@ import dataclasses
 import hashlib
 import json
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
@@ -266,6 +267,9 @@ def geometry_params(cfg: Mapping) -> GeometryParams:
     return GeometryParams(**g)
 
 
+_NUMBER = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
+
+
 def set_override(text: str) -> dict:
     """`--set a.b.c=VALUE` -> {"a": {"b": {"c": VALUE}}}, VALUE parsed as YAML."""
     import yaml
@@ -274,6 +278,8 @@ def set_override(text: str) -> dict:
         raise ConfigError(f"argument --set has value {text!r}; allowed: KEY=VALUE with a dotted "
                           "config key, e.g. numerics.paper.c0_m_s=0.3")
     tree: dict = yaml.safe_load(value)
+    if isinstance(tree, str) and _NUMBER.fullmatch(tree):
+        tree = float(tree)                  # YAML 1.1 reads 1e-05 (no dot) as a string
     for part in reversed(key.split(".")):
         tree = {part: tree}
     return tree

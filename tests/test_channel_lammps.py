@@ -1,9 +1,14 @@
-"""The 2D channel in real LAMMPS (issue 7): one short run of the `test` profile's channel
-(2 waves at V_w = 10 cm/s, nu = 1e-4 m^2/s, L = 8.1 mm; about 2 min on one core), checked
-against conservation and the wave's own definition."""
+"""The 2D channel in real LAMMPS (issue 7), through its Snakemake target: the `test`
+profile's sweep, the old and the new wave side by side (2 waves each at V_w = 10 cm/s,
+nu = 1e-4 m^2/s, L = 8.1 mm; about 2 min on 2 cores). The old wave's run is checked against
+conservation and the wave's own definition, the sweep's outputs against what the issue asks of
+channel_metrics.json and the report section."""
 from __future__ import annotations
 
 import json
+import shutil
+import subprocess
+import sys
 
 import numpy as np
 import pandas as pd
@@ -11,17 +16,52 @@ import pytest
 
 from dcmdt.channel.geometry import ChannelGeometry
 
-from .conftest import run_cli
+from .conftest import ROOT
 
 pytestmark = [pytest.mark.lammps, pytest.mark.slow]
 
+SNAKEMAKE = [sys.executable, "-m", "snakemake", "--cores", "2", "channel", "--config",
+             "profile=test"]
+
 
 @pytest.fixture(scope="module")
-def channel_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("channel") / "run"
-    run_cli("channel", "--profile", "test", "--out", str(out), "--quiet")
+def sweep():
+    shutil.rmtree(ROOT / "results/test/channel", ignore_errors=True)
+    for f in ("channel_metrics.json", "channel.html"):
+        (ROOT / "reports/test" / f).unlink(missing_ok=True)
+    first = subprocess.run(SNAKEMAKE, cwd=ROOT, capture_output=True, text=True, timeout=1200)
+    assert first.returncode == 0, first.stdout[-3000:] + first.stderr[-3000:]
+    again = subprocess.run([*SNAKEMAKE, "-n"], cwd=ROOT, capture_output=True, text=True)
+    return json.loads((ROOT / "reports/test/channel_metrics.json").read_text()), again
+
+
+@pytest.fixture(scope="module")
+def channel_run(sweep):
+    out = ROOT / "results/test/channel/nu1.0e-04_L0.81_V10_old"
     return out, json.loads((out / "run.json").read_text()), \
         json.loads((out / "channel_metrics.json").read_text())
+
+
+def test_sweep_outputs_every_quantity_and_nothing_twice(sweep):
+    """channel_metrics.json: per run its parameters, provenance and, per tracer group, alpha,
+    u_F, u_P, u_S, Re, Re_P, Ga, Fr, Lambda and the mode (Re_P = b u_P / nu); the old/new pair
+    is found; the report section is written; a second invocation has nothing to do."""
+    metrics, again = sweep
+    names = [r["name"] for r in metrics["runs"]]
+    assert names == ["nu1.0e-04_L0.81_V10_old", "nu1.0e-04_L0.81_V10_new"]
+    for r in metrics["runs"]:
+        assert r["config_hash"] and r["code_version"] and r["lammps_version"]
+        for g in r["tracer_groups"].values():
+            assert {"alpha", "u_F_m_s", "u_P_m_s", "u_S_m_s", "Re", "Re_P", "Ga", "Fr", "Lambda",
+                    "mode"} <= set(g)
+            assert g["Re_P"] == pytest.approx(0.02 * g["u_P_m_s"] / r["nu_m2_s"])
+            assert g["Lambda"] == pytest.approx(r["uplift_m"] / r["level_m"])
+    assert {(c["old"], c["new"]) for c in metrics["findings"]["old_vs_new_wave"]} == \
+        {("nu1.0e-04_L0.81_V10_old", "nu1.0e-04_L0.81_V10_new")}
+    page = (ROOT / "reports/test/channel.html").read_text()
+    for heading in ("Re against Re_P", "Old against new wave", "Where we deviate", "Provenance"):
+        assert heading in page
+    assert "Nothing to be done" in again.stdout + again.stderr
 
 
 def test_mass_bookkeeping_holds_on_every_row(channel_run):

@@ -81,3 +81,14 @@ def test_time_step_resolves_output_interval():
     assert abs(n - round(n)) < 1e-9
     # acoustic CFL: dt <= cfl h / c0
     assert p.numerics.dt_s <= 0.25 * p.numerics.h_m / p.numerics.c0_m_s * (1 + 1e-12)
+
+
+def test_set_reads_numbers_as_written():
+    """`--set k=1e-05` is the number 1e-5 (YAML 1.1 alone reads an exponent without a dot as a
+    string, which the schema then rejects); words and lists keep their YAML meaning."""
+    from dcmdt.config import set_override
+    assert set_override("channel.run.nu_m2_s=1e-05") == {"channel": {"run": {"nu_m2_s": 1e-5}}}
+    assert set_override("a=2.5E+3") == {"a": 2500.0}
+    assert set_override("a=old") == {"a": "old"} and set_override("a=[0, 5]") == {"a": [0, 5]}
+    cfg = load_config("test", set_override("channel.run.tracer_nu_m2_s=1e-05"))
+    assert cfg["channel"]["run"]["tracer_nu_m2_s"] == 1e-5

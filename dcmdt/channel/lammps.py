@@ -17,6 +17,8 @@ import numpy as np
 from .geometry import DRIVEN, PASSIVE, RIGID, ChannelGeometry, ChannelParticles
 from .wave import ChannelWave
 
+COMPRESSED = 0.05     # a particle counts as compressed beyond this (thermo `compressed`)
+
 
 @dataclass(frozen=True)
 class ChannelPhysics:
@@ -190,6 +192,8 @@ def input_script(g: ChannelGeometry, p: ChannelParticles, phys: ChannelPhysics,
           f"fix overflow fluid evaporate 20 100000 overflow {seed}",
           "compute rho fluid sph/rho/atom",
           "compute rhomin fluid reduce min c_rho", "compute rhomax fluid reduce max c_rho",
+          f"variable compressed atom c_rho>{(1 + COMPRESSED) * phys.rho0_kg_m3:.6g}",
+          "compute ncompressed fluid reduce sum v_compressed",
           "variable speed atom sqrt(vx*vx+vy*vy)", "compute vmax fluid reduce max v_speed",
           "variable nfluid equal count(fluid)", "variable ntracer0 equal count(tracer0)",
           "variable ntracer5 equal count(tracer5)",
@@ -200,7 +204,8 @@ def input_script(g: ChannelGeometry, p: ChannelParticles, phys: ChannelPhysics,
     L += [f"group centre{k} variable centre{k}" for k in range(g.n_last + 1)]
     L += [f"compute lift{k} centre{k} reduce ave y" for k in range(g.n_last + 1)]
     lifts = " ".join(f"c_lift{k}" for k in range(g.n_last + 1))
-    L += [f"thermo_style custom step v_t atoms v_nfluid f_overflow c_rhomin c_rhomax c_vmax "
+    L += [f"thermo_style custom step v_t atoms v_nfluid f_overflow c_rhomin c_rhomax "
+          "c_ncompressed c_vmax "
           f"v_ntracer0 v_ntracer5 {lifts}",
           "thermo_modify lost warn norm no flush yes", f"thermo {max(1, out_every // 5)}",
           f"dump fluid fluid custom {out_every} frames/fluid.*.txt id mol x y vx vy",

@@ -31,11 +31,11 @@ from ..jsonio import write_json
 from ..runner import Progress, SimulationUnstable, code_provenance
 from . import analysis as an
 from .geometry import ChannelGeometry, build
-from .lammps import ChannelPhysics, input_script, write_data
+from .lammps import COMPRESSED, ChannelPhysics, input_script, write_data
 from .wave import ChannelWave
 
-THERMO = ("step", "time_s", "atoms", "fluid", "deleted", "rho_min", "rho_max", "v_max",
-          "tracer0", "tracer5")
+THERMO = ("step", "time_s", "atoms", "fluid", "deleted", "rho_min", "rho_max",
+          "compressed", "v_max", "tracer0", "tracer5")
 
 
 @dataclass(frozen=True)
@@ -47,7 +47,8 @@ class ChannelRun:
     output_interval_s: float
     tracer_pockets: tuple[int, ...]
     seed: int
-    density_bound: float
+    density_bound: float                # the most compressed particle (a squeeze, an overlap)
+    compressed_fraction_bound: float    # fluid compressed beyond COMPRESSED (a drift)
 
     def to_dict(self) -> dict:
         return {"geometry": asdict(self.geometry), "physics": asdict(self.physics),
@@ -55,7 +56,8 @@ class ChannelRun:
                          "speed_m_s": self.wave.speed_m_s},
                 "waves": self.waves, "output_interval_s": self.output_interval_s,
                 "tracer_pockets": list(self.tracer_pockets), "seed": self.seed,
-                "density_bound": self.density_bound}
+                "density_bound": self.density_bound,
+                "compressed_fraction_bound": self.compressed_fraction_bound}
 
 
 def _parse(line: str, n_pockets: int) -> dict | None:
@@ -71,7 +73,7 @@ def _parse(line: str, n_pockets: int) -> dict | None:
     return row
 
 
-def _check(row: dict, n0: int, rho0: float, bound: float, settle_steps: int) -> str | None:
+def _check(row: dict, n0: int, rho0: float, r: "ChannelRun", settle_steps: int) -> str | None:
     step = int(row["step"])
     if any(math.isnan(v) for v in (row["rho_min"], row["rho_max"], row["v_max"])):
         return (f"NaN in the fluid state at step {step}; likely remedy: a smaller time step "
@@ -80,11 +82,19 @@ def _check(row: dict, n0: int, rho0: float, bound: float, settle_steps: int) -> 
         return (f"fluid lost other than through the overflow at step {step}: "
                 f"{int(row['fluid'])} in the channel + {int(row['deleted'])} deleted != {n0} "
                 "initial (through the membrane or out of the domain); likely remedy: a stiffer "
-                "membrane (bond_eps_j) or a longer repulsion range")
+                "membrane (bond_eps_j) or a stronger repulsion (repulsion_safety)")
+    if step <= settle_steps:
+        return None
     dev = row["rho_max"] / rho0 - 1          # compression (the free surface reads low, not judged)
-    if step > settle_steps and dev > bound:
-        return (f"density deviation {dev:.3f} beyond its bound {bound} at step {step}; likely "
-                "remedy: a higher speed of sound (c0_m_s) or a smaller time step")
+    if dev > r.density_bound:
+        return (f"density deviation {dev:.3f} of the most compressed particle beyond its bound "
+                f"{r.density_bound} at step {step}; likely remedy: a higher speed of sound "
+                "(c0_m_s) or a smaller time step")
+    share = row["compressed"] / max(row["fluid"], 1)
+    if share > r.compressed_fraction_bound:
+        return (f"density drift: {share:.1%} of the fluid compressed by more than "
+                f"{COMPRESSED:.0%} at step {step} (bound {r.compressed_fraction_bound:.0%}); "
+                "likely remedy: a higher speed of sound (c0_m_s) or a smaller time step")
     return None
 
 
@@ -156,7 +166,7 @@ def run_channel(r: ChannelRun, out: Path, ranks: int = 1, quiet: bool = False,
                 rows.append(row)
                 w.writerow([row[k] for k in THERMO] + row["lift_m"])
                 progress.update(int(row["step"]))
-                failure = _check(row, n0, phys.rho0_kg_m3, r.density_bound, settle)
+                failure = _check(row, n0, phys.rho0_kg_m3, r, settle)
                 if failure:
                     os.killpg(proc.pid, signal.SIGTERM)
                     break
@@ -180,9 +190,12 @@ def run_channel(r: ChannelRun, out: Path, ranks: int = 1, quiet: bool = False,
         raise SimulationUnstable(failure)
     lifts = np.array([row["lift_m"] for row in rows if row["step"] > settle])
     rest = np.array(rows[0]["lift_m"])
+    settled = [rw for rw in rows if rw["step"] > settle]
     status.update(status="complete",
                   max_compression=round(max(rw["rho_max"] / phys.rho0_kg_m3 - 1
-                                            for rw in rows if rw["step"] > settle), 5),
+                                            for rw in settled), 5),
+                  max_compressed_fraction=round(max(rw["compressed"] / max(rw["fluid"], 1)
+                                                    for rw in settled), 5),
                   deleted_overflow=int(rows[-1]["deleted"]),
                   uplift_m=round(float(np.median((lifts - rest).max(axis=0))), 6),
                   mass_bookkeeping="fluid in pockets + deleted = initial on every thermo row")

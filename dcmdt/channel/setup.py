@@ -34,4 +34,5 @@ def channel_run(cfg: dict) -> ChannelRun:
                        **{k: v for k, v in phys.items() if k != "push_force_per_uplift_n_m"})
     w = ChannelWave.for_speed(run["wave_speed_m_s"], n_last, geo["pocket_length_m"], run["wave"])
     return ChannelRun(g, p, w, float(run["waves"]), float(run["output_interval_s"]),
-                      tuple(run["tracer_pockets"]), int(run["seed"]), float(run["density_bound"]))
+                      tuple(run["tracer_pockets"]), int(run["seed"]), float(run["density_bound"]),
+                      float(run["compressed_fraction_bound"]))

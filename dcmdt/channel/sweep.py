@@ -78,6 +78,7 @@ def run_row(name: str, m: dict, status: dict) -> dict:
             "waves": run["waves"], "uplift_m": m["uplift_m"],
             "deleted_overflow": m["deleted_overflow"],
             "max_compression": status.get("max_compression"),
+            "max_compressed_fraction": status.get("max_compressed_fraction"),
             "wall_seconds": status.get("wall_seconds"),
             "config_hash": status.get("config_hash"), "code_version": status.get("code_version"),
             "lammps_version": status.get("lammps_version"),
