@@ -256,8 +256,8 @@ channel:
       - {level_m: 0.0046}
       - {wave_speed_m_s: 0.2}
       - {wave_speed_m_s: 0.2, nu_m2_s: 3.0e-5}
-      - {wave: new}                                   # Table 3 (Figure 11)
-      - {wave: new, nu_m2_s: 3.0e-5}
+      - {wave: new}                                   # Table 3 (Figure 11; at nu 3e-5 it pushes
+                                                      # the membrane 1.5 cm down and leaks: measured)
     grid: null
     ranks: 1                         # MPI ranks per run (the runs go side by side)
     resources: {mem_mb: 1000, runtime_min: 30}

@@ -220,7 +220,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _channel(args) -> int:
     from .channel.run import analyse, reusable, run_channel
-    from .channel.setup import channel_run
+    from .channel.setup import channel_run, run_config
     from .runner import SimulationUnstable
     run: dict = {}
     for key, val in (("nu_m2_s", args.nu), ("level_m", args.level), ("uplift_m", args.uplift),
@@ -234,13 +234,13 @@ def _channel(args) -> int:
         overrides = _merge(overrides, _set_override(item))
     cfg = load_config(args.profile, overrides)
     r = channel_run(cfg)
-    keep, action = (reusable(args.out, config_hash(cfg["channel"])) if args.reuse
+    keep, action = (reusable(args.out, config_hash(run_config(cfg))) if args.reuse
                     else (False, "started"))
     print(f"dcmdt channel: run {args.out}: {action}", file=sys.stderr)
     try:
         status = (json.loads((args.out / "run.json").read_text()) if keep else
                   run_channel(r, args.out, ranks=args.ranks, quiet=args.quiet,
-                              config=cfg["channel"]))
+                              config=run_config(cfg)))
     except SimulationUnstable as exc:
         print(f"dcmdt: simulation stopped: {exc}", file=sys.stderr)
         return 3

@@ -8,6 +8,12 @@ from .run import ChannelRun
 from .wave import HOLD_SUBPERIODS, ChannelWave
 
 
+def run_config(cfg: dict) -> dict:
+    """What defines one run (its config hash): channel.geometry, .physics and .run; not the
+    sweep it is listed in, so that editing the sweep keeps its other runs."""
+    return {k: v for k, v in cfg["channel"].items() if k != "sweep"}
+
+
 def channel_run(cfg: dict) -> ChannelRun:
     """One run from the validated config's `channel` block (geometry, physics, run)."""
     c = cfg["channel"]
