@@ -6,6 +6,7 @@
 #   snakemake --cores 2 synthetic                # regenerate data_synthetic/<profile>/ (truth runs)
 #   snakemake --cores 2 discover                 # dcmdt discover on every data_synthetic/ set
 #   snakemake --cores 2 channel                  # the 2D channel sweep and its report section
+#   snakemake --profile workflow/profiles/slurm  # the same on a SLURM cluster (docs/cluster.md)
 #
 # The configuration is dcmdt's own (config/config.yaml + config/profiles/<profile>.yaml),
 # validated against config/schema.yaml before any job; `--config KEY=VALUE` overrides keys.
@@ -22,6 +23,21 @@ include: "workflow/rules/analyse.smk"
 include: "workflow/rules/report.smk"
 include: "workflow/rules/discover.smk"
 include: "workflow/rules/channel.smk"
+
+
+onstart:
+    # on SLURM: what would fail once submitted is said now (docs/cluster.md)
+    if workflow.executor_plugin is not None and workflow.executor_plugin.name == "slurm":
+        from dcmdt.cluster import check_slurm_jobs, slurm_nodes
+
+        partitions, error = slurm_nodes()
+        if error:
+            raise WorkflowError(f"dcmdt cluster check: sinfo failed: {error}")
+        problems = check_slurm_jobs([(j.rule.name, dict(j.resources.items()))
+                                     for j in workflow.dag.needrun_jobs()], partitions)
+        if problems:
+            raise WorkflowError("dcmdt cluster check, nothing submitted:\n  "
+                                + "\n  ".join(problems))
 
 
 rule all:

@@ -254,8 +254,8 @@ channel:
       - {nu_m2_s: 5.0e-4, tracer_nu_m2_s: 1.0e-5}     # mismatch (paper 1e-6: unstable here)
       - {level_m: 0.0111}
       - {level_m: 0.0046}
-      - {wave_speed_m_s: 0.2}
-      - {wave_speed_m_s: 0.2, nu_m2_s: 3.0e-5}
+      - {wave_speed_m_s: 0.2}                         # (at nu 3e-5 fluid leaves the channel in
+                                                      # the first wave: measured)
       - {wave: new}                                   # Table 3 (Figure 11; at nu 3e-5 it pushes
                                                       # the membrane 1.5 cm down and leaks: measured)
     grid: null

@@ -7,15 +7,23 @@ written only once the run is complete: a killed job leaves the directory with it
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
+from .cluster import LAUNCHER_ENV
 from .jsonio import write_json
 
 
-def simulate_job(run_dir: Path, args: list[str], marker: Path, log: Path) -> dict:
+def _environment(launcher: str) -> dict:
+    """The job's environment: the MPI launcher its rule's `mpi` resource names (dcmdt.cluster)."""
+    return {**os.environ, LAUNCHER_ENV: launcher}
+
+
+def simulate_job(run_dir: Path, args: list[str], marker: Path, log: Path,
+                 launcher: str = "mpiexec") -> dict:
     """Run `dcmdt simulate ARGS --out RUN_DIR` (fresh, resumed, or already complete) and write
     the marker (a copy of the run's final status) when the run is complete."""
     run_dir, marker, log = Path(run_dir), Path(marker), Path(log)
@@ -34,7 +42,8 @@ def simulate_job(run_dir: Path, args: list[str], marker: Path, log: Path) -> dic
         with open(log, "a") as fh:
             fh.write(f"$ {' '.join(cmd)}\n")
             fh.flush()
-            proc = subprocess.run(cmd, stdout=fh, stderr=subprocess.STDOUT)
+            proc = subprocess.run(cmd, stdout=fh, stderr=subprocess.STDOUT,
+                                  env=_environment(launcher))
         if proc.returncode != 0:
             raise SystemExit(f"dcmdt simulate failed (exit {proc.returncode}); see {log} and "
                              f"{run_dir / 'simulate.log'}")
@@ -49,7 +58,7 @@ def simulate_job(run_dir: Path, args: list[str], marker: Path, log: Path) -> dic
     return status
 
 
-def command_job(cmd: list[str], log: Path) -> None:
+def command_job(cmd: list[str], log: Path, launcher: str = "mpiexec") -> None:
     """Run a dcmdt command, its output to the job's log; a failure names the log."""
     log = Path(log)
     log.parent.mkdir(parents=True, exist_ok=True)
@@ -57,6 +66,6 @@ def command_job(cmd: list[str], log: Path) -> None:
         fh.write(f"$ dcmdt {' '.join(cmd)}\n")
         fh.flush()
         proc = subprocess.run([sys.executable, "-m", "dcmdt.cli", *cmd], stdout=fh,
-                              stderr=subprocess.STDOUT)
+                              stderr=subprocess.STDOUT, env=_environment(launcher))
     if proc.returncode != 0:
         raise SystemExit(f"dcmdt {cmd[0]} failed (exit {proc.returncode}); see {log}")

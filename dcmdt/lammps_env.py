@@ -67,12 +67,18 @@ def environment() -> dict[str, str]:
 def command(input_file: str, log_file: str, ranks: int, rheology_spec: str | None = None
             ) -> list[str]:
     """The MPI command line of a run: the `lmp` binary, or, for a run with shear-thinning
-    rheology, the same LAMMPS library driven from Python (dcmdt.rheology_driver)."""
+    rheology, the same LAMMPS library driven from Python (dcmdt.rheology_driver), started by
+    the job's MPI launcher (dcmdt.cluster: MPICH's mpiexec, or srun inside a SLURM job)."""
+    from .cluster import launcher
+    if launcher() == "srun":
+        # SLURM starts the ranks and hands them the PMI wire-up MPICH's simple client reads
+        prefix = ["srun", "--mpi=pmi2", "-n", str(ranks)]
+    else:
+        prefix = [str(mpiexec()), "-n", str(ranks)]
     if rheology_spec:
-        return [str(mpiexec()), "-n", str(ranks), sys.executable, "-m", "dcmdt.rheology_driver",
-                input_file, rheology_spec, log_file]
-    return [str(mpiexec()), "-n", str(ranks), str(lmp_binary()), "-in", input_file,
-            "-log", log_file, "-nocite"]
+        return [*prefix, sys.executable, "-m", "dcmdt.rheology_driver", input_file,
+                rheology_spec, log_file]
+    return [*prefix, str(lmp_binary()), "-in", input_file, "-log", log_file, "-nocite"]
 
 
 @functools.lru_cache(maxsize=1)

@@ -173,11 +173,16 @@ def input_script(g: ChannelGeometry, p: ChannelParticles, phys: ChannelPhysics,
     # smoothstep from the previous row's state, so that the wall moves at about h / t_w instead
     # of being kicked (measured: a step of the full force drove the 1 g membrane particles at
     # ~3 m/s, 0.6 c0, and tore the membrane within a millisecond)
+    # the first sub-period of the first wave blends from rest (before it, during the settling,
+    # no force acts), not from the table's last row: the new wave's last row still holds
+    # pockets up and down, which pushed the settling membrane 1.5 cm down and leaked (measured)
     L += [f"variable rowp equal v_row-1+{table.shape[0]}*(v_row==0)",
+          f"variable started equal v_tw>={wave.subperiod_s:.10g}",
           f"variable frac equal v_tw/{wave.subperiod_s:.10g}-floor(v_tw/{wave.subperiod_s:.10g})",
           "variable blend equal (step*dt>" f"{phys.settle_s:.10g})*v_frac*v_frac*(3-2*v_frac)"]
     for k in range(g.n_last + 1):
         cur, prev = _state_expression(table[:, k]), _state_expression(table[:, k], "v_rowp")
+        prev = f"v_started*({prev})"
         L.append(f"variable state{k} equal ({prev})+(({cur})-({prev}))*v_blend")
     state = "+".join(f"(mol=={k + 1})*v_state{k}" for k in range(g.n_last + 1))
     b = g.pocket_length_m

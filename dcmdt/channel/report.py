@@ -101,7 +101,9 @@ def _table_rows(rows: list[dict]) -> pd.DataFrame:
                         "Re": g["Re"], "Re_P": g["Re_P"], "Ga": g["Ga"], "Fr": g["Fr"],
                         "Lambda": g["Lambda"], "mode": g["mode"],
                         "fit waves": f"{g['fit_waves_used']}/{g['fit_waves_total']}",
-                        "max compression": r["max_compression"], "overflow": r["deleted_overflow"],
+                        "max compression": r["max_compression"],
+                        "share > 5 %": r.get("max_compressed_fraction"),
+                        "overflow": r["deleted_overflow"],
                         "wall s": r["wall_seconds"]})
     return pd.DataFrame(out)
 
@@ -158,6 +160,8 @@ def build(out_html: Path, rows: list[dict], findings: dict, profile: str,
                              ("L (cm)", "level_L_cm", [r["level_m"] * 100 for r in rows]),
                              ("h (cm)", "uplift_h_cm", [r["uplift_m"] * 100 for r in rows]))])
     comp = [r["max_compression"] for r in rows if r["max_compression"] is not None]
+    share = [r["max_compressed_fraction"] for r in rows if r.get("max_compressed_fraction")
+             is not None]
     parts = [f"<h1>dcmdt — the 2D partially filled channel, profile <code>{html.escape(profile)}"
              "</code></h1>",
              "<p>Alexiadis et al.'s channel of ten haustral pockets (b = 2 cm), the three-layer "
@@ -182,10 +186,12 @@ def build(out_html: Path, rows: list[dict], findings: dict, profile: str,
                  "waves used / run); u_P = alpha/(1 − alpha) V_w/(N + 1), u_S = alpha V_w; "
                  "mode: pouring when u_F is within a factor 1.5 of u_P, otherwise effective "
                  "surfing for Re > 1, ineffective for Re ≤ 1.</p>" + _table(_table_rows(rows)))
-    parts.append("<h2>Density and the paper's c0</h2><p>Largest compression after settling "
-                 f"over the sweep: {max(comp):.1%} (bound per run: the config's "
-                 "<code>channel.run.density_bound</code>; the squeeze sits at the weir as the last "
-                 "pocket lifts). Hydrostatic compression g L / c0<sup>2</sup>: ours (c0 = 5 m/s) "
+    parts.append("<h2>Density and the paper's c0</h2><p>Most compressed particle after "
+                 f"settling over the sweep: {max(comp):.1%} (a squeeze at the weir as the last "
+                 "pocket lifts; bound <code>channel.run.density_bound</code>); the largest share "
+                 f"of the fluid compressed by more than 5 %: {max(share, default=0):.1%} (bound "
+                 "<code>channel.run.compressed_fraction_bound</code>). Hydrostatic compression "
+                 "g L / c0<sup>2</sup>: ours (c0 = 5 m/s) "
                  + ", ".join(f"{L:g} cm {9.81 * L / 100 / 25:.1%}" for L in sorted(
                      {r['level_m'] * 100 for r in rows})) + "; the paper's c0 = 1 m/s: "
                  + ", ".join(f"{L:g} cm {9.81 * L / 100:.1%}" for L in sorted(

@@ -45,6 +45,7 @@ rule channel_run:
         mem_mb=CH["resources"]["mem_mb"],
         runtime=CH["resources"]["runtime_min"],
         tasks=CH["ranks"],
+        mpi="mpiexec",                # the MPI launcher; srun in workflow/profiles/slurm
     script:
         "../scripts/dcmdt_command.py"
 

@@ -29,6 +29,7 @@ rule discover_one:
         mem_mb=SIM_RES["mem_mb"],
         runtime=SIM_RES["runtime_min"] * 4,
         tasks=1,
+        mpi="mpiexec",                # the MPI launcher; srun in workflow/profiles/slurm
     script:
         "../scripts/dcmdt_command.py"
 

@@ -18,5 +18,6 @@ rule simulate:
         mem_mb=SIM_RES["mem_mb"],
         runtime=SIM_RES["runtime_min"],
         tasks=RANKS,
+        mpi="mpiexec",                # the MPI launcher; srun in workflow/profiles/slurm
     script:
         "../scripts/simulate.py"

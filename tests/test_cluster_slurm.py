@@ -1,0 +1,120 @@
+"""The workflow on a real single-node SLURM (issue 8): workflow/cluster/slurm-local starts
+Debian's slurmctld, slurmd and munged on this machine (installing them as root if absent), and
+the `test` profile goes through Snakemake's SLURM executor (workflow/profiles/slurm: sbatch,
+srun as the MPI launcher) in a copy of the repository, so that its results are its own.
+
+Checked: every job went through sbatch (SLURM job ids in the log); the report and validation
+metrics equal the local run's (tests/golden/test, the local workflow's outputs, within the
+regression check's tolerances); a job that fails on the cluster is reported with its log and
+the re-run recomputes nothing that finished; a profile asking for more tasks than the node has,
+or naming no partition on a cluster that requires one, stops before anything is submitted with
+what to set. About 12 minutes on 2 cores.
+"""
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from dcmdt.validation import regression
+
+from .conftest import ROOT
+
+pytestmark = [pytest.mark.lammps, pytest.mark.slow]
+
+SCRIPT = ROOT / "workflow/cluster/slurm-local"
+PROFILE = ["--profile", "workflow/profiles/slurm"]
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    if os.geteuid() != 0 and shutil.which("slurmctld") is None:
+        pytest.skip("SLURM is not installed and installing it (apt-get) needs root")
+    up = subprocess.run([str(SCRIPT), "start"], capture_output=True, text=True, timeout=900)
+    assert up.returncode == 0, up.stdout + up.stderr
+    yield
+    subprocess.run([str(SCRIPT), "stop"], capture_output=True, text=True, timeout=120)
+
+
+@pytest.fixture(scope="module")
+def repo(cluster, tmp_path_factory):
+    """The repository's files (tracked and untracked, not ignored) in a directory of its own."""
+    work = tmp_path_factory.mktemp("slurm") / "repo"
+    files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=ROOT,
+                           capture_output=True, text=True, check=True).stdout.split("\n")
+    for f in filter(None, files):
+        if (ROOT / f).is_file():
+            (work / f).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(ROOT / f, work / f)
+    return work
+
+
+def _snakemake(repo, *args, timeout=1800):
+    return subprocess.run([sys.executable, "-m", "snakemake", *PROFILE, *args], cwd=repo,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def slurm_run(repo):
+    run = _snakemake(repo, "--config", "profile=test")
+    return run, run.stdout + run.stderr
+
+
+def test_every_job_goes_through_sbatch(slurm_run, repo):
+    run, log = slurm_run
+    assert run.returncode == 0, log[-5000:]
+    ids = set(re.findall(r"SLURM jobid (\d+)", log, flags=re.I))
+    assert len(ids) >= 8, log[-3000:]        # the 8 twin runs alone are 8 sbatch jobs
+    assert (repo / ".snakemake/slurm_logs").is_dir()
+
+
+def test_outputs_equal_the_local_run(slurm_run, repo):
+    run, log = slurm_run
+    assert run.returncode == 0, log[-3000:]
+    new = json.loads((repo / "reports/test/validation_metrics.json").read_text())
+    golden = json.loads((ROOT / "tests/golden/test/validation_metrics.json").read_text())
+    problems = regression(new, golden)
+    assert not problems, "\n".join(problems)
+    assert (repo / "reports/test/report.html").stat().st_size > 10_000
+
+
+def test_a_failed_job_is_reported_and_the_rerun_keeps_what_finished(slurm_run, repo):
+    """The channel sweep with an unstable run (nu = 1e-6 m^2/s at 1 mm spacing): the failure
+    names the rule and its log and the simulation's own message; dropping the run, the
+    re-run does not recompute the finished one."""
+    bad = ["--keep-going", "channel", "--config", "profile=test",
+           "channel={sweep: {runs: [{}, {nu_m2_s: 1.0e-6}]}}"]
+    first = _snakemake(repo, *bad, timeout=1200)
+    out = first.stdout + first.stderr
+    assert first.returncode != 0
+    assert "Error in rule channel_run" in out and "nu1.0e-06" in out
+    log = repo / "logs/test/channel/nu1.0e-06_L0.81_V10_old.log"
+    assert "simulation stopped" in log.read_text()
+    done = repo / "results/test/channel/nu1.0e-04_L0.81_V10_old/channel_metrics.json"
+    stamp = done.stat().st_mtime
+    again = _snakemake(repo, "channel", "--config", "profile=test",
+                       "channel={sweep: {runs: [{}]}}", timeout=1200)
+    assert again.returncode == 0, (again.stdout + again.stderr)[-3000:]
+    assert done.stat().st_mtime == stamp
+    assert "channel_run" not in re.findall(r"rule (\w+):", again.stdout + again.stderr)
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--config", "profile=test", "workflow={ranks: 64}"],
+     ["64 MPI tasks", "has 2", "workflow.ranks"]),
+    (["--config", "profile=test", "--default-resources", "mem_mb=1000"],
+     ["no SLURM partition named", "slurm_partition=NAME", "dcmdt"]),
+])
+def test_a_profile_that_cannot_run_stops_before_submission(repo, args, words):
+    out = _snakemake(repo, *args, "-F", timeout=300)
+    text = out.stdout + out.stderr
+    assert out.returncode != 0
+    assert "nothing submitted" in text
+    for w in words:
+        assert w in text, text[-3000:]
+    assert not re.search(r"SLURM jobid", text, flags=re.I)
