@@ -34,7 +34,8 @@ onstart:
         if error:
             raise WorkflowError(f"dcmdt cluster check: sinfo failed: {error}")
         problems = check_slurm_jobs([(j.rule.name, dict(j.resources.items()))
-                                     for j in workflow.dag.needrun_jobs()], partitions)
+                                     for j in workflow.dag.needrun_jobs()
+                                     if not j.is_local], partitions)
         if problems:
             raise WorkflowError("dcmdt cluster check, nothing submitted:\n  "
                                 + "\n  ".join(problems))

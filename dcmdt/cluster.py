@@ -1,10 +1,12 @@
 """Running the workflow on a SLURM cluster (issue 8; docs/cluster.md): the MPI launcher a job
 uses and the checks made before anything is submitted. Plumbing only.
 
-The launcher is named by the rule's standard Snakemake resource `mpi` (`mpiexec` by default,
-`srun` in workflow/profiles/slurm), which the job wrapper hands to the dcmdt command it runs
-through the environment variable LAUNCHER_ENV (set by dcmdt.jobs for that process only; no user
-exports it).
+The launcher is named by the rules' resource `mpi_launcher` (`mpiexec` by default, `srun` in
+workflow/profiles/slurm), which the job wrapper hands to the dcmdt command it runs through the
+environment variable LAUNCHER_ENV (set by dcmdt.jobs for that process only; no user exports
+it). Snakemake's own `mpi` resource only marks the jobs of several tasks (workflow/rules/
+common.smk: mpi_job), as the SLURM executor wants: it allocates their tasks and lets the job
+start them; a one-task job runs in the job step the executor makes, its one rank as it is.
 """
 from __future__ import annotations
 
@@ -23,8 +25,8 @@ class ClusterError(ValueError):
 def launcher() -> str:
     name = os.environ.get(LAUNCHER_ENV, "mpiexec")
     if name not in LAUNCHERS:
-        raise ClusterError(f"resource 'mpi' has value {name!r}; allowed: {', '.join(LAUNCHERS)} "
-                           "(set it in the profile's set-resources)")
+        raise ClusterError(f"resource 'mpi_launcher' has value {name!r}; allowed: "
+                           f"{', '.join(LAUNCHERS)} (set it in the profile's set-resources)")
     return name
 
 
@@ -51,35 +53,34 @@ def slurm_nodes() -> tuple[list[tuple[str, bool, int]], str]:
 
 def check_slurm_jobs(jobs: list[tuple[str, dict]],
                      partitions: list[tuple[str, bool, int]]) -> list[str]:
-    """What stops a SLURM submission before it starts, one message per problem: a rule with no
-    partition on a cluster without a default one, a partition that does not exist, more MPI
-    tasks x cpus per task than the partition's largest node has. `jobs`: (rule, resources)."""
-    problems = []
+    """What stops a SLURM submission before it starts, one message per problem (naming the
+    rules it concerns): no partition named on a cluster without a default one, a partition
+    that does not exist, more MPI tasks x cpus per task than the partition's largest node has.
+    `jobs`: (rule, resources) of the jobs to submit."""
     by_name = {p: (d, c) for p, d, c in partitions}
     default = next((p for p, d, _ in partitions if d), None)
-    seen = set()
+    found: dict[str, list[str]] = {}
     for rule, res in jobs:
         part = res.get("slurm_partition") or default
         if part is None:
-            msg = (f"rule {rule}: no SLURM partition named and the cluster has no default one; "
-                   "set default-resources: slurm_partition=NAME in the profile "
+            msg = ("no SLURM partition named and the cluster has no default one; set "
+                   "default-resources: slurm_partition=NAME in the profile "
                    "(workflow/profiles/slurm/config.yaml) or --default-resources "
                    f"slurm_partition=NAME (partitions here: {', '.join(by_name) or 'none'})")
         elif part not in by_name:
-            msg = (f"rule {rule}: SLURM partition {part!r} does not exist; allowed: "
+            msg = (f"SLURM partition {part!r} does not exist; allowed: "
                    f"{', '.join(by_name) or 'none'} (set slurm_partition in the profile)")
         else:
             tasks = int(res.get("tasks") or 1)
             cpt = int(res.get("cpus_per_task") or 1)
             cpus = by_name[part][1]
-            if tasks * cpt > cpus:
-                msg = (f"rule {rule}: {tasks} MPI tasks x {cpt} cpus per task = {tasks * cpt} "
-                       f"CPUs, but the largest node of partition {part!r} has {cpus}; set "
-                       f"workflow.ranks (simulations) or channel.sweep.ranks to at most "
-                       f"{cpus // cpt} (--config workflow='{{ranks: {cpus // cpt}}}')")
-            else:
+            if tasks * cpt <= cpus:
                 continue
-        if msg not in seen:
-            seen.add(msg)
-            problems.append(msg)
-    return problems
+            msg = (f"{tasks} MPI tasks x {cpt} cpus per task = {tasks * cpt} CPUs, but the "
+                   f"largest node of partition {part!r} has {cpus}; set workflow.ranks "
+                   f"(simulations) or channel.sweep.ranks to at most {cpus // cpt} "
+                   f"(--config workflow='{{ranks: {cpus // cpt}}}')")
+        rules = found.setdefault(msg, [])
+        if rule not in rules:
+            rules.append(rule)
+    return [f"rule{'s' if len(r) > 1 else ''} {', '.join(r)}: {m}" for m, r in found.items()]

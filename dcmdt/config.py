@@ -270,6 +270,31 @@ def geometry_params(cfg: Mapping) -> GeometryParams:
 _NUMBER = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
 
 
+def _typed(value):
+    """A scalar as YAML 1.2 reads it: numbers (1e-05 too), booleans, null; other text kept."""
+    import yaml
+    if not isinstance(value, str):
+        return value
+    if _NUMBER.fullmatch(value):
+        return float(value)
+    try:
+        parsed = yaml.safe_load(value)
+    except yaml.YAMLError:
+        return value
+    return parsed if isinstance(parsed, (int, float, bool)) or parsed is None else value
+
+
+def typed_overrides(tree):
+    """Snakemake's `--config` reads nested values with YAML's base loader, every scalar a
+    string ("64", "1.0e-6"): this gives them their types, so that `--config workflow='{ranks:
+    2}'` means what `--set workflow.ranks=2` means."""
+    if isinstance(tree, dict):
+        return {k: typed_overrides(v) for k, v in tree.items()}
+    if isinstance(tree, list):
+        return [typed_overrides(v) for v in tree]
+    return _typed(tree)
+
+
 def set_override(text: str) -> dict:
     """`--set a.b.c=VALUE` -> {"a": {"b": {"c": VALUE}}}, VALUE parsed as YAML."""
     import yaml
@@ -277,9 +302,7 @@ def set_override(text: str) -> dict:
     if not sep or not key or any(not part for part in key.split(".")):
         raise ConfigError(f"argument --set has value {text!r}; allowed: KEY=VALUE with a dotted "
                           "config key, e.g. numerics.paper.c0_m_s=0.3")
-    tree: dict = yaml.safe_load(value)
-    if isinstance(tree, str) and _NUMBER.fullmatch(tree):
-        tree = float(tree)                  # YAML 1.1 reads 1e-05 (no dot) as a string
+    tree: dict = typed_overrides(yaml.safe_load(value))   # YAML 1.1 reads 1e-05 as a string
     for part in reversed(key.split(".")):
         tree = {part: tree}
     return tree

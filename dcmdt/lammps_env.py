@@ -71,8 +71,9 @@ def command(input_file: str, log_file: str, ranks: int, rheology_spec: str | Non
     the job's MPI launcher (dcmdt.cluster: MPICH's mpiexec, or srun inside a SLURM job)."""
     from .cluster import launcher
     if launcher() == "srun":
-        # SLURM starts the ranks and hands them the PMI wire-up MPICH's simple client reads
-        prefix = ["srun", "--mpi=pmi2", "-n", str(ranks)]
+        # SLURM starts the ranks and hands them the PMI wire-up MPICH's simple client reads;
+        # one rank runs as it is (an MPI singleton) in the job step the executor gave it
+        prefix = ["srun", "--mpi=pmi2", "-n", str(ranks)] if ranks > 1 else []
     else:
         prefix = [str(mpiexec()), "-n", str(ranks)]
     if rheology_spec:

@@ -70,7 +70,7 @@ def test_every_job_goes_through_sbatch(slurm_run, repo):
     assert run.returncode == 0, log[-5000:]
     ids = set(re.findall(r"SLURM jobid (\d+)", log, flags=re.I))
     assert len(ids) >= 8, log[-3000:]        # the 8 twin runs alone are 8 sbatch jobs
-    assert (repo / ".snakemake/slurm_logs").is_dir()
+    assert ".snakemake/slurm_logs/rule_simulate/" in log    # each job's SLURM log, named
 
 
 def test_outputs_equal_the_local_run(slurm_run, repo):

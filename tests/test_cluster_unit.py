@@ -33,12 +33,14 @@ def test_unknown_partition():
 
 
 def test_launcher_of_the_job(monkeypatch):
-    """The rule's `mpi` resource reaches the command line: MPICH's mpiexec by default, srun
-    with the PMI2 wire-up on SLURM; anything else is refused with what is allowed."""
+    """The rule's `mpi_launcher` resource reaches the command line: MPICH's mpiexec by default,
+    srun with the PMI2 wire-up on SLURM (one rank: the binary itself, in its job step);
+    anything else is refused with what is allowed."""
     monkeypatch.delenv(cluster.LAUNCHER_ENV, raising=False)
     assert lammps_env.command("in.lmp", "log", 2)[1:3] == ["-n", "2"]
     monkeypatch.setenv(cluster.LAUNCHER_ENV, "srun")
     assert lammps_env.command("in.lmp", "log", 2)[:4] == ["srun", "--mpi=pmi2", "-n", "2"]
+    assert lammps_env.command("in.lmp", "log", 1)[0] == str(lammps_env.lmp_binary())
     monkeypatch.setenv(cluster.LAUNCHER_ENV, "aprun")
     with pytest.raises(cluster.ClusterError, match="'aprun'.*allowed: mpiexec, srun"):
         lammps_env.command("in.lmp", "log", 2)

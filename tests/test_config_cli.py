@@ -83,6 +83,13 @@ def test_time_step_resolves_output_interval():
     assert p.numerics.dt_s <= 0.25 * p.numerics.h_m / p.numerics.c0_m_s * (1 + 1e-12)
 
 
+def test_snakemake_config_gets_its_types():
+    """Snakemake's --config hands nested values over as strings (YAML base loader)."""
+    from dcmdt.config import typed_overrides
+    assert typed_overrides({"workflow": {"ranks": "64"}, "c": ["1.0e-6", "old", "null"]}) == \
+        {"workflow": {"ranks": 64}, "c": [1e-6, "old", None]}
+
+
 def test_set_reads_numbers_as_written():
     """`--set k=1e-05` is the number 1e-5 (YAML 1.1 alone reads an exponent without a dot as a
     string, which the schema then rejects); words and lists keep their YAML meaning."""
@@ -90,5 +97,6 @@ def test_set_reads_numbers_as_written():
     assert set_override("channel.run.nu_m2_s=1e-05") == {"channel": {"run": {"nu_m2_s": 1e-5}}}
     assert set_override("a=2.5E+3") == {"a": 2500.0}
     assert set_override("a=old") == {"a": "old"} and set_override("a=[0, 5]") == {"a": [0, 5]}
+    assert set_override('c={"runs": [{"nu_m2_s": 1e-06}]}') == {"c": {"runs": [{"nu_m2_s": 1e-6}]}}
     cfg = load_config("test", set_override("channel.run.tracer_nu_m2_s=1e-05"))
     assert cfg["channel"]["run"]["tracer_nu_m2_s"] == 1e-5

@@ -118,19 +118,20 @@ def _findings_text(f: dict, paper: dict) -> list[str]:
     else:
         out.append("No run reaches Re > 1 on this sweep: the paper's claim that u_P approximates "
                    "u_F there is not tested here (our viscosity floor, see below).")
-    if lo["runs"]:
-        out.append(f"Re <= 1 ({lo['runs']} runs): u_F / u_P from {lo['u_F_over_u_P_min']:.2f} "
-                   f"to {lo['u_F_over_u_P_max']:.2f}; u_F < u_P in "
-                   f"{lo['runs_with_u_F_below_u_P']} of them (the paper: u_F gradually below u_P "
-                   "for Re < 1, ineffective surfing).")
+    if lo["runs_with_alpha_above_0"]:
+        out.append(f"Re <= 1 ({lo['runs']} runs, {lo['runs_with_alpha_above_0']} with alpha > 0): "
+                   f"u_F / u_P from {lo['u_F_over_u_P_min']:.2f} to "
+                   f"{lo['u_F_over_u_P_max']:.2f} (median {lo['u_F_over_u_P_median']:.2f}); "
+                   f"u_F < u_P in {lo['runs_with_u_F_below_u_P']} of them (the paper: u_F "
+                   "gradually below u_P for Re < 1, ineffective surfing).")
     out.append("Modes (pocket 0): " + ", ".join(f"{m} {n}" for m, n in f["modes"].items())
                + f". The paper's typical alpha is {paper['results']['alpha_typical']}.")
     for c in f["old_vs_new_wave"]:
         out.append(f"Old vs new wave, pocket {c['pocket']} ({c['old']} / {c['new']}): u_F "
                    f"{c['u_F_old_m_s'] * 1e3:.2f} vs {c['u_F_new_m_s'] * 1e3:.2f} mm/s, tracers "
                    f"out of their pocket {c['left_old']:.0%} vs {c['left_new']:.0%} (the paper: "
-                   "little change for pocket 0, about ten times more leave pocket 5 with the new "
-                   "wave).")
+                   + ("little difference for pocket 0)." if c["pocket"] == 0 else
+                      "about ten times more leave pocket 5 with the new wave)."))
     for c in f["tracer_viscosity"]:
         slower = c["u_F_mismatched_m_s"] < c["u_F_matched_m_s"]
         out.append(f"Tracer viscosity ({c['matched']} / {c['mismatched']}): u_F "
@@ -159,6 +160,8 @@ def build(out_html: Path, rows: list[dict], findings: dict, profile: str,
                              ("V_w (cm/s)", "wave_speed_cm_s", [r["wave_speed_m_s"] * 100 for r in rows]),
                              ("L (cm)", "level_L_cm", [r["level_m"] * 100 for r in rows]),
                              ("h (cm)", "uplift_h_cm", [r["uplift_m"] * 100 for r in rows]))])
+    undrawn = [f"{r['name']} (pocket {k})" for r in rows for k, g in r["tracer_groups"].items()
+               if g["Re"] <= 0 or g["Re_P"] <= 0]
     comp = [r["max_compression"] for r in rows if r["max_compression"] is not None]
     share = [r["max_compressed_fraction"] for r in rows if r.get("max_compressed_fraction")
              is not None]
@@ -171,7 +174,9 @@ def build(out_html: Path, rows: list[dict], findings: dict, profile: str,
              "<h2>Findings</h2><ul>" + "".join(f"<li>{html.escape(t)}</li>"
                                                for t in _findings_text(findings, paper)) + "</ul>",
              "<h2>The paper's ranges beside ours</h2>" + _table(ours),
-             "<h2>Re against Re_P</h2>" + _re_figure(rows, sw["Re"])]
+             "<h2>Re against Re_P</h2>" + _re_figure(rows, sw["Re"])
+             + f"<p>Not drawn (u_F ≤ 0 or alpha = 0: the tracers carried back, or none left "
+             f"their pocket): {', '.join(undrawn) or 'none'}.</p>"]
     if findings["old_vs_new_wave"]:
         parts.append("<h2>Old against new wave (cf. Figures 11, 12)</h2>" + _front_figure(
             rows, findings["old_vs_new_wave"], "front penetration: old (solid) vs new (dashed)",

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import statistics
 
 from ..config import ConfigError
 
@@ -114,9 +115,10 @@ def findings(rows: list[dict]) -> dict:
 
     def ratio_range(sel):
         q = [g["u_F_m_s"] / g["u_P_m_s"] for _, g in sel if g["u_P_m_s"] > 0]
-        return {"runs": len(sel), "u_F_over_u_P_min": min(q) if q else None,
+        return {"runs": len(sel), "runs_with_alpha_above_0": len(q),
+                "u_F_over_u_P_min": min(q) if q else None,
                 "u_F_over_u_P_max": max(q) if q else None,
-                "u_F_over_u_P_median": sorted(q)[len(q) // 2] if q else None,
+                "u_F_over_u_P_median": statistics.median(q) if q else None,
                 "runs_with_u_F_below_u_P": sum(v < 1 for v in q)}
     out = {"Re_above_1": ratio_range([x for x in g0 if x[1]["Re"] > 1]),
            "Re_below_1": ratio_range([x for x in g0 if x[1]["Re"] <= 1]),

@@ -23,8 +23,10 @@ def channel_args(name):
             "--ranks", str(CH["ranks"]), "--quiet", "--reuse"]
     for key, value in CHANNEL_RUNS[name].items():
         args += ["--set", f"channel.run.{key}={json.dumps(value)}"]
-    for key, value in config.items():      # --config overrides reach every run as --set
-        if key != "profile":
+    for key, value in OVERRIDES.items():   # --config overrides reach every run as --set
+        if key == "channel":               # (not the sweep's list: it defines no run)
+            value = {k: v for k, v in value.items() if k != "sweep"}
+        if value != {}:
             args += ["--set", f"{key}={json.dumps(value)}"]
     return args
 
@@ -45,7 +47,8 @@ rule channel_run:
         mem_mb=CH["resources"]["mem_mb"],
         runtime=CH["resources"]["runtime_min"],
         tasks=CH["ranks"],
-        mpi="mpiexec",                # the MPI launcher; srun in workflow/profiles/slurm
+        mpi_launcher="mpiexec",       # srun in workflow/profiles/slurm (docs/cluster.md)
+        **mpi_job(CH["ranks"]),
     script:
         "../scripts/dcmdt_command.py"
 

@@ -4,12 +4,14 @@ from pathlib import Path
 
 from snakemake.exceptions import WorkflowError
 
-from dcmdt.config import ConfigError, config_hash, load_config
+from dcmdt.config import ConfigError, config_hash, load_config, typed_overrides
 from dcmdt.validation import condition_named, design
 
 PROFILE = config.get("profile", "quick")
+# --config overrides with their types (Snakemake hands nested values over as strings)
+OVERRIDES = {k: v for k, v in typed_overrides(dict(config)).items() if k != "profile"}
 try:
-    CFG = load_config(PROFILE, {k: v for k, v in config.items() if k != "profile"})
+    CFG = load_config(PROFILE, OVERRIDES)
 except ConfigError as exc:
     raise WorkflowError(f"dcmdt config: {exc}")
 WF = CFG["workflow"]
@@ -33,8 +35,8 @@ def simulate_args(cond, kind):
     duration = WF["duration_s"][c.speed]
     if duration != "auto":
         args += ["--duration", str(duration)]
-    for key, value in config.items():      # --config overrides reach every run as --set
-        if key not in ("profile", "workflow"):
+    for key, value in OVERRIDES.items():   # --config overrides reach every run as --set
+        if key != "workflow":
             args += ["--set", f"{key}={json.dumps(value)}"]
     if kind == "truth":
         for effect in WF["truth_effects"]:
@@ -42,6 +44,13 @@ def simulate_args(cond, kind):
         for item in WF.get("truth_set", []):
             args += ["--set", item]
     return args
+
+
+def mpi_job(tasks):
+    """Snakemake's `mpi` resource marks a job of several MPI tasks: the SLURM executor then
+    allocates the tasks and leaves starting them to the job (dcmdt runs `srun -n TASKS`); it
+    refuses the mark on a one-task job, which runs as a plain job step (dcmdt.cluster)."""
+    return {"mpi": "tasks started by dcmdt"} if tasks > 1 else {}
 
 
 def noise_seed(cond):

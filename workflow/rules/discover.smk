@@ -29,7 +29,8 @@ rule discover_one:
         mem_mb=SIM_RES["mem_mb"],
         runtime=SIM_RES["runtime_min"] * 4,
         tasks=1,
-        mpi="mpiexec",                # the MPI launcher; srun in workflow/profiles/slurm
+        mpi_launcher="mpiexec",       # srun in workflow/profiles/slurm (docs/cluster.md)
+        **mpi_job(1),
     script:
         "../scripts/dcmdt_command.py"
 

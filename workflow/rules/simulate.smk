@@ -18,6 +18,7 @@ rule simulate:
         mem_mb=SIM_RES["mem_mb"],
         runtime=SIM_RES["runtime_min"],
         tasks=RANKS,
-        mpi="mpiexec",                # the MPI launcher; srun in workflow/profiles/slurm
+        mpi_launcher="mpiexec",       # srun in workflow/profiles/slurm (docs/cluster.md)
+        **mpi_job(RANKS),
     script:
         "../scripts/simulate.py"

@@ -6,8 +6,8 @@
 # Every rule's threads, mem_mb, runtime and MPI tasks come from dcmdt's config
 # (workflow.resources, workflow.ranks, channel.sweep); this file names only what is the
 # cluster's: the executor, the partition (and account), and srun as the simulations' MPI
-# launcher. Set slurm_partition to your cluster's (`sinfo -s` lists them); `dcmdt` is the
-# partition of workflow/cluster/slurm-local.
+# launcher (resource mpi_launcher). Set slurm_partition to your cluster's (`sinfo -s` lists
+# them); `dcmdt` is the partition of workflow/cluster/slurm-local.
 executor: slurm
 jobs: 16                        # jobs queued at once
 latency-wait: 60                # shared file systems show outputs late
@@ -17,8 +17,8 @@ default-resources:
   # slurm_account: my_account   # where the cluster requires one
 set-resources:
   simulate:
-    mpi: srun
+    mpi_launcher: srun
   channel_run:
-    mpi: srun
+    mpi_launcher: srun
   discover_one:
-    mpi: srun
+    mpi_launcher: srun
