@@ -79,3 +79,4 @@ def test_findings_read_the_runs_as_the_paper_does():
     assert w["left_old"] == pytest.approx(0.10) and w["left_new"] == pytest.approx(0.50)
     (t,) = f["tracer_viscosity"]
     assert (t["matched"], t["mismatched"]) == ("slow", "mis")
+    assert t["viscosity_ratio"] == pytest.approx(50)

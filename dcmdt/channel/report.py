@@ -138,8 +138,9 @@ def _findings_text(f: dict, paper: dict) -> list[str]:
                    f"{c['u_F_matched_m_s'] * 1e3:.2f} matched vs "
                    f"{c['u_F_mismatched_m_s'] * 1e3:.2f} mm/s mismatched — the less viscous tracer "
                    + ("propagates slower, as the paper finds (segregation hinders mixing)."
-                      if slower else "does not propagate slower here, unlike the paper "
-                      "(our ratio is 50, not 500; see the deviations)."))
+                      if slower else "does not propagate slower here, unlike the paper (our "
+                      f"viscosity ratio is {c['viscosity_ratio']:.3g}, the paper's 500; see the "
+                      "deviations)."))
     return out
 
 
@@ -148,18 +149,17 @@ def build(out_html: Path, rows: list[dict], findings: dict, profile: str,
     import yaml
     paper = yaml.safe_load(REFERENCE.read_text())["alexiadis_channel"]
     sw = paper["sweep"]
-    ours = pd.DataFrame([{"quantity": q, "paper (Alexiadis)": f"{float(sw[k][0]):g} – {float(sw[k][1]):g}",
-                          "ours": f"{min(v):.3g} – {max(v):.3g}"}
-                         for q, k, v in (
-                             ("Re", "Re", [g["Re"] for r in rows for g in r["tracer_groups"].values()]),
-                             ("Ga", "Ga", [g["Ga"] for r in rows for g in r["tracer_groups"].values()]),
-                             ("Lambda", "Lambda", [g["Lambda"] for r in rows
-                                                   for g in r["tracer_groups"].values()]),
-                             ("Fr", "Fr", [g["Fr"] for r in rows for g in r["tracer_groups"].values()]),
-                             ("nu (m^2/s)", "nu_m2_s", [r["nu_m2_s"] for r in rows]),
-                             ("V_w (cm/s)", "wave_speed_cm_s", [r["wave_speed_m_s"] * 100 for r in rows]),
-                             ("L (cm)", "level_L_cm", [r["level_m"] * 100 for r in rows]),
-                             ("h (cm)", "uplift_h_cm", [r["uplift_m"] * 100 for r in rows]))])
+    groups = [g for r in rows for g in r["tracer_groups"].values()]
+    ranges = [("Re", "Re", [g["Re"] for g in groups]), ("Ga", "Ga", [g["Ga"] for g in groups]),
+              ("Lambda", "Lambda", [g["Lambda"] for g in groups]),
+              ("Fr", "Fr", [g["Fr"] for g in groups]),
+              ("nu (m^2/s)", "nu_m2_s", [r["nu_m2_s"] for r in rows]),
+              ("V_w (cm/s)", "wave_speed_cm_s", [r["wave_speed_m_s"] * 100 for r in rows]),
+              ("L (cm)", "level_L_cm", [r["level_m"] * 100 for r in rows]),
+              ("h (cm)", "uplift_h_cm", [r["uplift_m"] * 100 for r in rows])]
+    ours = pd.DataFrame([{"quantity": q,
+                          "paper (Alexiadis)": f"{float(sw[k][0]):g} – {float(sw[k][1]):g}",
+                          "ours": f"{min(v):.3g} – {max(v):.3g}"} for q, k, v in ranges])
     undrawn = [f"{r['name']} (pocket {k})" for r in rows for k, g in r["tracer_groups"].items()
                if g["Re"] <= 0 or g["Re_P"] <= 0]
     comp = [r["max_compression"] for r in rows if r["max_compression"] is not None]

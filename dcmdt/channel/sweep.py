@@ -84,7 +84,8 @@ def run_row(name: str, m: dict, status: dict) -> dict:
             "config_hash": status.get("config_hash"), "code_version": status.get("code_version"),
             "lammps_version": status.get("lammps_version"),
             "tracer_groups": {k: {q: g[q] for q in GROUPS} | {
-                "pocket": int(k), "counts_after_last_wave": g["counts_after_wave"][str(g["fit_waves_total"])],
+                "pocket": int(k),
+                "counts_after_last_wave": g["counts_after_wave"][str(g["fit_waves_total"])],
                 "pet_profile_last_wave": g["pet_profile_last_wave"],
                 "x_F_m": g["x_F_m"]} for k, g in m["tracer_groups"].items()}}
 
@@ -138,10 +139,14 @@ def findings(rows: list[dict]) -> dict:
                             f"alpha_{label_a}": ga["alpha"], f"alpha_{label_b}": gb["alpha"],
                             f"left_{label_a}": _left(ga), f"left_{label_b}": _left(gb)})
         return res
-    out["old_vs_new_wave"] = [c for p in ("0", "5")
-                              for c in compare("wave", "old", "new", lambda r: r["wave"] == "old", p)]
+    is_old = lambda r: r["wave"] == "old"  # noqa: E731
+    out["old_vs_new_wave"] = [c for p in ("0", "5") for c in compare("wave", "old", "new", is_old, p)]
     out["tracer_viscosity"] = compare("tracer_nu_m2_s", "matched", "mismatched",
                                       lambda r: not r["tracer_nu_m2_s"])
+    by_name = {r["name"]: r for r in rows}
+    for c in out["tracer_viscosity"]:
+        c["viscosity_ratio"] = by_name[c["mismatched"]]["nu_m2_s"] / \
+            by_name[c["mismatched"]]["tracer_nu_m2_s"]
     out["pocket5_vs_pocket0"] = [
         {"run": r["name"], "alpha_0": r["tracer_groups"]["0"]["alpha"],
          "alpha_5": r["tracer_groups"]["5"]["alpha"],
