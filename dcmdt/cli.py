@@ -62,6 +62,43 @@ def _segments(text: str) -> tuple[int, ...]:
     return values
 
 
+def _condition(text: str) -> dict:
+    parts = dict(p.split("=", 1) for p in text.split(",") if "=" in p)
+    allowed = ("allowed: speed=slow|fast,fluid=LOVIS|HIVIS,fill=FRACTION, e.g. "
+               "speed=slow,fluid=LOVIS,fill=0.6")
+    if set(parts) != {"speed", "fluid", "fill"}:
+        raise argparse.ArgumentTypeError(f"value {text!r}; {allowed}")
+    if parts["speed"] not in ("slow", "fast") or parts["fluid"] not in ("LOVIS", "HIVIS"):
+        raise argparse.ArgumentTypeError(f"value {text!r}; {allowed}")
+    return {"speed": parts["speed"], "fluid": parts["fluid"], "fill": _fill(parts["fill"])}
+
+
+def _import_dicom(args) -> int:
+    from . import dicom_io
+    cfg = load_config(args.profile)
+    p = resolve(cfg)
+    speeds = cfg["motility"]["speed_m_s"]
+    condition = {**args.condition,
+                 "speed_cm_s": round(speeds[args.condition["speed"]] * 100, 6)}
+    centres = {k: p.geometry.segment_centre_x_m(k) for k in range(1, p.geometry.segments + 1)}
+    if args.segments and len(args.segments) != len(args.series):
+        raise ConfigError(f"argument --segments has value {','.join(map(str, args.segments))}; "
+                          f"allowed: one segment per SERIES_DIR ({len(args.series)})")
+    if args.out.exists() and any(args.out.iterdir()):
+        raise ConfigError(f"argument '--out' has value '{args.out}', which is not empty; "
+                          "allowed: a new directory")
+    out = dicom_io.import_series(args.series, condition, args.out,
+                                 list(args.segments) if args.segments else None, centres,
+                                 args.venc)
+    from .measured import load
+    data = load(out)
+    print(json.dumps({"data_set": str(out), "segments": sorted(data.slices),
+                      "dynamics": len(data.dynamic_times_s),
+                      "venc_cm_s": data.protocol["venc_cm_s"],
+                      "venc_source": data.manifest["provenance"]["venc_source"]}))
+    return 0
+
+
 def _pockets(text: str) -> tuple[int, ...]:
     try:
         values = tuple(int(v) for v in text.split(",") if v.strip())
@@ -212,6 +249,20 @@ def build_parser() -> argparse.ArgumentParser:
     ch.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a config key, e.g. --set channel.physics.c0_m_s=8")
     ch.add_argument("--quiet", action="store_true")
+    di = sub.add_parser("import-dicom", help="PC-MRI DICOM series (one directory per slice) "
+                                            "-> a measured data set")
+    di.add_argument("series", nargs="+", type=Path, metavar="SERIES_DIR",
+                    help="a slice's phase and magnitude images (classic or enhanced MR objects)")
+    di.add_argument("--condition", required=True, type=_condition,
+                    help="the run's design point, e.g. speed=slow,fluid=LOVIS,fill=0.6")
+    di.add_argument("--out", required=True, type=Path)
+    di.add_argument("--venc", type=_positive_float("--venc"), default=None,
+                    help="VENC in cm/s where the files lack (0018,9217) (a vendor's private tag)")
+    di.add_argument("--segments", type=_segments, default=None,
+                    help="the segment of each SERIES_DIR in order (default: the segment whose "
+                         "centre is nearest the slice's x position)")
+    di.add_argument("--profile", default="quick", choices=PROFILES,
+                    help="whose geometry places the segments and names the wave speeds")
     ch.add_argument("--reuse", action="store_true",
                     help="the workflow's: keep a complete run of this config in --out (analyse "
                          "it again); discard anything else there and run afresh")
@@ -295,6 +346,8 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         if args.command == "channel":
             return _channel(args)
+        if args.command == "import-dicom":
+            return _import_dicom(args)
         if args.command in ("observe", "metrics"):
             from .analysis import run_command
             return run_command(args)

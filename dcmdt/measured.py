@@ -103,16 +103,20 @@ def write_npz(path: Path, **arrays: np.ndarray) -> None:
 
 
 def write(out: Path, protocol: dict, condition: dict, slices: dict[int, dict],
-          slice_x_m: dict[int, float], provenance: dict, image_position: dict[int, list]) -> Path:
-    """Write a data set; `slices[seg]` holds velocity_cm_s, roi, magnitude arrays. The manifest
-    is written last, after the slice files and their checksums: a directory without a manifest
-    is never a data set (an interrupted write is not taken for a complete one)."""
+          slice_x_m: dict[int, float], provenance: dict, image_position: dict[int, list],
+          orientation: dict[int, list] | None = None) -> Path:
+    """Write a data set; `slices[seg]` holds velocity_cm_s, roi, magnitude arrays;
+    `orientation[seg]` the six direction cosines (row, then column direction; default the
+    scanner's transverse slice of the colon, [0, 1, 0, 0, 0, -1]). The manifest is written
+    last, after the slice files and their checksums: a directory without a manifest is never a
+    data set (an interrupted write is not taken for a complete one)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     manifest_path = out / "manifest.json"
     if manifest_path.exists():
         manifest_path.unlink()
     entries, sums = [], {}
+    orient = orientation or {seg: [0.0, 1.0, 0.0, 0.0, 0.0, -1.0] for seg in slices}
     for seg in sorted(slices):
         name = f"slice_seg{seg:02d}.npz"
         arrays = slices[seg]
@@ -124,7 +128,8 @@ def write(out: Path, protocol: dict, condition: dict, slices: dict[int, dict],
         entries.append({"segment": int(seg), "file": name,
                         "position_x_m": round(float(slice_x_m[seg]), 7),
                         "image_position_m": [round(float(c), 7) for c in image_position[seg]],
-                        "row_direction": [0.0, 1.0, 0.0], "column_direction": [0.0, 0.0, -1.0]})
+                        "row_direction": [float(c) for c in orient[seg][:3]],
+                        "column_direction": [float(c) for c in orient[seg][3:]]})
     manifest = {"format": FORMAT, "format_version": FORMAT_VERSION, "kind": "maps",
                 "protocol": protocol, "condition": condition, "slices": entries,
                 "provenance": provenance, "files_sha256": sums}
