@@ -157,6 +157,9 @@ workflow:
   # the 5 % health stop, so the truth runs stop at 6 %
   truth_set: ["numerics.consistent.density_bound=0.06"]
   noise_seed: 2022
+  # the measured data sets: <measured_dir>/<condition>/ (e.g. slow_LOVIS_fill0.6), each a
+  # measured data set (maps or metrics-only); null = data_synthetic/<profile>/
+  measured_dir: null
   resources:
     simulate: {mem_mb: 2000, runtime_min: 120}
     analysis: {mem_mb: 2000, runtime_min: 20}

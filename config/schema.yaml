@@ -338,7 +338,7 @@ properties:
     type: object
     additionalProperties: false
     required: [design, duration_s, slices, response_segment, ranks, shear_convention,
-               truth_effects, noise_seed, resources]
+               truth_effects, noise_seed, measured_dir, resources]
     properties:
       design:
         type: object
@@ -371,6 +371,7 @@ properties:
       truth_effects: {type: array, items: {type: string, pattern: "^[a-z_.A-Z]+=.+$"}}
       truth_set: {type: array, items: {type: string, pattern: "^[a-z_.A-Z0-9]+=.+$"}}
       noise_seed: {type: integer, minimum: 0}
+      measured_dir: {oneOf: [{type: string, minLength: 1}, {type: "null"}]}
       resources:
         type: object
         additionalProperties: false

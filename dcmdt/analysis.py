@@ -109,10 +109,16 @@ def run_command(args) -> int:
         for seg, sl in sorted(ds.slices.items()):
             rows += metrics.map_metrics(sl.velocity_cm_s, sl.roi, ds.voxel_m, ds.dynamic_times_s,
                                         seg, "measured", conv)
+        if ds.table is not None:        # metrics-only: the table is the measurement
+            rows = [{**{c: float("nan") for c in metrics.COLUMNS}, "source": "measured",
+                     **r} for r in ds.table.to_dict("records")]
         schedule = schedule_for_condition(ds.condition)
         info = {"input": {"measured": str(args.measured.resolve()),
                           "condition": ds.condition, "provenance": ds.manifest.get("provenance")},
-                "sources": {"measured": "the data set's velocity maps"}}
+                "sources": {"measured": "the data set's velocity maps" if ds.table is None else
+                            "the data set's metrics table (metrics-only: no maps; shear "
+                            "rates only where the table has them)"},
+                "kind": ds.kind}
     info.update(shear_convention=conv,
                 shear_note="central differences over 2L (correct)" if conv == "central" else
                 "the paper's eqs. 16-17: central differences over L (doubles shear rates)",

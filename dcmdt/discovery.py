@@ -101,17 +101,26 @@ def condition_overrides(condition: dict, cfg: dict) -> dict:
 
 
 def load_data_sets(path: Path) -> list[measured.MeasuredDataSet]:
-    """One data set (a directory with manifest.json) or a directory of them."""
+    """One data set (a directory with manifest.json) or a directory of them; discovery reads
+    velocity maps (where the twin and the measurement disagree, voxel by voxel)."""
     path = Path(path)
     if (path / "manifest.json").exists():
-        return [measured.load(path)]
-    if not path.is_dir():
+        found = [path]
+    elif not path.is_dir():
         raise measured.MeasuredDataError(f"{path}: no such data set directory")
-    found = sorted(d for d in path.iterdir() if (d / "manifest.json").exists())
+    else:
+        found = sorted(d for d in path.iterdir() if (d / "manifest.json").exists())
     if not found:
         raise measured.MeasuredDataError(f"{path}: holds no data set (no manifest.json in it or "
                                          "in its subdirectories)")
-    return [measured.load(d) for d in found]
+    sets = [measured.load(d) for d in found]
+    for ds in sets:
+        if ds.kind != "maps":
+            raise measured.MeasuredDataError(
+                f"{ds.path / 'manifest.json'}: field 'kind' has value {ds.kind!r}; allowed for "
+                "discovery: 'maps' (it compares velocity maps; a metrics-only data set enters "
+                "the validation workflow, not discovery)")
+    return sets
 
 
 def twin_protocol(ds: measured.MeasuredDataSet, n_dynamics: int) -> observation.Protocol:

@@ -61,7 +61,12 @@ class SliceData:
 class MeasuredDataSet:
     path: Path
     manifest: dict
-    slices: dict[int, SliceData]
+    slices: dict[int, SliceData]       # velocity maps (kind "maps"); empty for "metrics"
+    table: "object | None" = None      # kind "metrics": the time series (pandas DataFrame)
+
+    @property
+    def kind(self) -> str:
+        return self.manifest["kind"]
 
     @property
     def protocol(self) -> dict:
@@ -73,6 +78,8 @@ class MeasuredDataSet:
 
     @property
     def dynamic_times_s(self) -> np.ndarray:
+        if self.table is not None:
+            return np.unique(self.table["time_s"].to_numpy(dtype=float))
         return np.asarray(self.protocol["dynamic_times_s"], dtype=float)
 
     @property
@@ -153,6 +160,92 @@ def _positive(d: dict, key: str, where: str) -> float:
     return float(v)
 
 
+def _check_condition(manifest: dict, where: str) -> None:
+    cond = _need(manifest, "condition", where, dict)
+    cw = where + " condition"
+    speed = _need(cond, "speed", cw, str)
+    if speed not in SPEEDS:
+        raise MeasuredDataError(f"{cw}: field 'speed' has value {speed!r}; allowed: {SPEEDS}")
+    _positive(cond, "speed_cm_s", cw)
+    fluid = _need(cond, "fluid", cw, str)
+    if fluid not in FLUIDS:
+        raise MeasuredDataError(f"{cw}: field 'fluid' has value {fluid!r}; allowed: {FLUIDS}")
+    fill = _need(cond, "fill", cw)
+    if not isinstance(fill, (int, float)) or not (0 < fill < 1):
+        raise MeasuredDataError(f"{cw}: field 'fill' has value {fill!r}; allowed: (0, 1)")
+
+
+METRICS_REQUIRED = ("time_s", "segment", "mean_velocity_cm_s")
+METRICS_OPTIONAL = ("peak_velocity_cm_s", "bottom_wall_shear_rate_s")
+
+
+def _load_metrics(path: Path, manifest: dict, verify_checksums: bool) -> MeasuredDataSet:
+    """A metrics-only data set: manifest (kind "metrics", condition, protocol with the dynamic
+    duration, the table's file) + a CSV of time_s, segment, mean_velocity_cm_s and, optional,
+    peak_velocity_cm_s and bottom_wall_shear_rate_s (time origin: the wave start)."""
+    import pandas as pd
+    mpath = path / "manifest.json"
+    where = str(mpath)
+    prot = _need(manifest, "protocol", where, dict)
+    _positive(prot, "dynamic_duration_s", where + " protocol")
+    _check_condition(manifest, where)
+    name = _need(manifest, "file", where, str)
+    fpath = path / name
+    if not fpath.exists():
+        raise MeasuredDataError(f"{fpath}: missing (the table named in {mpath.name})")
+    sums = manifest.get("files_sha256") or {}
+    if verify_checksums and name in sums and sha256(fpath) != sums[name]:
+        raise MeasuredDataError(f"{fpath}: checksum differs from files_sha256 in {mpath.name} "
+                                "(the file was changed or truncated)")
+    try:
+        table = pd.read_csv(fpath)
+    except Exception as exc:  # a foreign or truncated file
+        raise MeasuredDataError(f"{fpath}: unreadable as CSV ({exc})") from None
+    for col in METRICS_REQUIRED:
+        if col not in table.columns:
+            raise MeasuredDataError(f"{fpath}: column '{col}' is missing; required: "
+                                    f"{', '.join(METRICS_REQUIRED)} (optional: "
+                                    f"{', '.join(METRICS_OPTIONAL)})")
+    extra = [c for c in table.columns if c not in METRICS_REQUIRED + METRICS_OPTIONAL]
+    if extra:
+        raise MeasuredDataError(f"{fpath}: column(s) {extra} unknown; allowed: "
+                                f"{', '.join(METRICS_REQUIRED + METRICS_OPTIONAL)}")
+    for col in table.columns:
+        vals = pd.to_numeric(table[col], errors="coerce")
+        # required columns: a number on every line; optional ones may be left empty
+        bad = vals.isna() if col in METRICS_REQUIRED else vals.isna() & table[col].notna()
+        if bad.any():
+            line = int(np.flatnonzero(bad.to_numpy())[0]) + 2
+            raise MeasuredDataError(f"{fpath}: column '{col}' has a missing or non-numeric "
+                                    f"value at line {line}")
+        table[col] = vals
+    if (table.segment < 1).any() or (table.segment % 1 != 0).any():
+        raise MeasuredDataError(f"{fpath}: column 'segment' holds values other than segment "
+                                "numbers >= 1")
+    table["segment"] = table.segment.astype(int)
+    for seg, t in table.groupby("segment").time_s:
+        if (np.diff(t.to_numpy()) <= 0).any():
+            raise MeasuredDataError(f"{fpath}: column 'time_s' is not increasing for segment "
+                                    f"{seg}")
+    return MeasuredDataSet(path, manifest, {}, table)
+
+
+def write_metrics_set(out: Path, condition: dict, table, dynamic_duration_s: float,
+                      provenance: dict) -> Path:
+    """A metrics-only data set from a table with the columns above; manifest written last."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    cols = [c for c in METRICS_REQUIRED + METRICS_OPTIONAL if c in table.columns]
+    table[cols].to_csv(out / "metrics.csv", index=False, float_format="%.6g")
+    manifest = {"format": FORMAT, "format_version": FORMAT_VERSION, "kind": "metrics",
+                "protocol": {"dynamic_duration_s": float(dynamic_duration_s),
+                             "time_origin": "wave start", "columns": cols},
+                "condition": condition, "file": "metrics.csv", "provenance": provenance,
+                "files_sha256": {"metrics.csv": sha256(out / "metrics.csv")}}
+    write_json(out / "manifest.json", manifest)
+    return out
+
+
 def load(path: str | Path, verify_checksums: bool = True) -> MeasuredDataSet:
     """Read and validate a measured data set; a malformed one raises MeasuredDataError naming
     the file and the field."""
@@ -174,9 +267,11 @@ def load(path: str | Path, verify_checksums: bool = True) -> MeasuredDataSet:
     if manifest.get("format_version") != FORMAT_VERSION:
         raise MeasuredDataError(f"{where}: field 'format_version' has value "
                                 f"{manifest.get('format_version')!r}; allowed: {FORMAT_VERSION}")
-    if manifest.get("kind") != "maps":
+    if manifest.get("kind") not in ("maps", "metrics"):
         raise MeasuredDataError(f"{where}: field 'kind' has value {manifest.get('kind')!r}; "
-                                "allowed: 'maps'")
+                                "allowed: 'maps', 'metrics'")
+    if manifest["kind"] == "metrics":
+        return _load_metrics(path, manifest, verify_checksums)
     prot = _need(manifest, "protocol", where, dict)
     pw = where + " protocol"
     venc = _positive(prot, "venc_cm_s", pw)
@@ -196,18 +291,7 @@ def load(path: str | Path, verify_checksums: bool = True) -> MeasuredDataSet:
                                 "a non-empty list of times in s")
     if any(b <= a for a, b in zip(times[:-1], times[1:])):
         raise MeasuredDataError(f"{pw}: field 'dynamic_times_s' is not increasing")
-    cond = _need(manifest, "condition", where, dict)
-    cw = where + " condition"
-    speed = _need(cond, "speed", cw, str)
-    if speed not in SPEEDS:
-        raise MeasuredDataError(f"{cw}: field 'speed' has value {speed!r}; allowed: {SPEEDS}")
-    _positive(cond, "speed_cm_s", cw)
-    fluid = _need(cond, "fluid", cw, str)
-    if fluid not in FLUIDS:
-        raise MeasuredDataError(f"{cw}: field 'fluid' has value {fluid!r}; allowed: {FLUIDS}")
-    fill = _need(cond, "fill", cw)
-    if not isinstance(fill, (int, float)) or not (0 < fill < 1):
-        raise MeasuredDataError(f"{cw}: field 'fill' has value {fill!r}; allowed: (0, 1)")
+    _check_condition(manifest, where)
     entries = _need(manifest, "slices", where, list)
     if not entries:
         raise MeasuredDataError(f"{where}: field 'slices' is empty; allowed: one entry per slice")

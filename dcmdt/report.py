@@ -121,6 +121,8 @@ def _main_effects_figure(effects: dict) -> str:
     fig, axes = plt.subplots(1, 3, figsize=(10, 3.2), sharey=True)
     for ax, f in zip(axes, stats.FACTORS):
         for src, mk in (("twin", "o-"), ("measured", "s--")):
+            if effects[src] is None:          # skipped (metrics-only measurement)
+                continue
             e = effects[src][f]
             ax.plot([0, 1], [e["mean_low"], e["mean_high"]], mk, label=src)
         e = effects["twin"][f]
@@ -157,6 +159,9 @@ def _findings(result: dict, conditions: pd.DataFrame) -> list[str]:
     out = []
     for src in ("twin", "measured"):
         a = result["anova"][src]
+        if a is None:
+            out.append(f"{src}: no ANOVA — " + "; ".join(result.get("skipped", [])) + ".")
+            continue
         sig = [f for f in stats.FACTORS if a[f]["p"] < 0.05]
         visc = a["fluid"]
         verdict = ("as in the paper" if sig == ["fluid"] and visc["effect"] < 0 else
@@ -194,6 +199,9 @@ def build(out_html: Path, result: dict, tss: pd.DataFrame, metric_dirs: dict, ru
              f"Response of the ANOVA: {html.escape(result['response'])}.</p>",
              "<h2>Findings</h2><ul>" + "".join(f"<li>{f}</li>" for f in _findings(result, conditions))
              + "</ul>"]
+    if result.get("skipped"):
+        parts.append("<h2>Skipped</h2><ul>" + "".join(f"<li>{html.escape(s)}</li>"
+                                                     for s in result["skipped"]) + "</ul>")
     # reference values beside ours
     r = ref["results"]
     during = conditions.dropna(subset=["measured_peak_antegrade_cm_s"])
@@ -238,6 +246,10 @@ def build(out_html: Path, result: dict, tss: pd.DataFrame, metric_dirs: dict, ru
                  + _main_effects_figure(result["main_effects"]))
     for src in ("twin", "measured"):
         a = result["anova"][src]
+        if a is None:
+            parts.append(f"<h3>ANOVA, {src}</h3><p>Skipped: "
+                         + html.escape("; ".join(result.get("skipped", []))) + ".</p>")
+            continue
         parts.append(f"<h3>ANOVA, {src} (main effects, residual df {a['residual_df']:g})</h3>"
                      + _table(pd.DataFrame([{"factor": f, "effect (high − low), 1/s": a[f]["effect"],
                                              "F": a[f]["F"], "p": a[f]["p"]}

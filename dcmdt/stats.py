@@ -87,7 +87,7 @@ def anova(design: pd.DataFrame, response: str) -> dict:
 def equivalent_rpm(shear_rate_s: float) -> float:
     """USP II paddle speed with the same tablet-surface shear rate: piecewise linear through the
     reference points (and through 0 at 0 rpm); beyond 100 rpm the last segment's slope."""
-    if not math.isfinite(shear_rate_s):
+    if shear_rate_s is None or not math.isfinite(shear_rate_s):   # none measured
         return float("nan")
     x, y = USPII_SHEAR_S, USPII_RPM
     if shear_rate_s <= x[-1]:

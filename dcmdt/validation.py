@@ -94,11 +94,20 @@ def assemble(conditions: list[Condition], twin_dirs: dict[str, Path],
                                     "twin_peak": rec["peak_bottom_wall_shear_s"],
                                     "measured_peak": rec["measured_peak_bottom_wall_shear_s"]})
     des = pd.DataFrame(design_rows)
+    # a metrics-only measurement without wall shear rates has no response: its ANOVA and main
+    # effects are skipped, and the report says so
+    sources = [src for src in ("twin", "measured") if des[src].notna().all()]
+    skipped = [] if "measured" in sources else [
+        "measured ANOVA and main effects: the measured data sets carry no bottom-wall shear "
+        f"rate at segment {response_segment} (metrics-only data without the wall-shear column)"]
     result = {"profile": profile, "response": f"mean bottom-wall shear rate during local "
                                               f"contraction at segment {response_segment} (1/s)",
               "conditions": rows,
-              "anova": {src: stats.anova(des, src) for src in ("twin", "measured")},
-              "main_effects": {src: stats.main_effects(des, src) for src in ("twin", "measured")},
+              "anova": {src: stats.anova(des, src) if src in sources else None
+                        for src in ("twin", "measured")},
+              "main_effects": {src: stats.main_effects(des, src) if src in sources else None
+                               for src in ("twin", "measured")},
+              "skipped": skipped,
               "uspii": [{**{k: r[k] for k in ("speed", "fluid", "fill")},
                          "equivalent_rpm": _finite(stats.equivalent_rpm(r["measured_peak"])),
                          "peak_bottom_wall_shear_s": _finite(r["measured_peak"]),

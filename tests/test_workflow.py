@@ -122,3 +122,67 @@ def test_bad_config_stops_before_any_job(override, key):
     assert r.returncode != 0
     assert key in out, out[-2000:]
     assert "rule simulate" not in out
+
+
+def test_workflow_runs_unchanged_on_imported_and_metrics_only_data(workflow_run, tmp_path):
+    """Issue 9: the same workflow (`workflow.measured_dir`) on the synthetic DCM written out as
+    DICOM and imported back (classic objects for the slow wave, enhanced for the fast), and on
+    metrics-only data sets of its mean and peak velocities. Known answers: the imported set's
+    TSS stays within the triangle-inequality bound of the golden one (sqrt TSS between original
+    and imported <= 1e-3 cm/s; tests/test_dicom.py) and its ANOVA within 0.01; the
+    metrics-only set keeps the TSS (mean velocity, 6 digits) and skips the ANOVA, which has no
+    wall shear to read, and the report says so. Afterwards the default run is restored and
+    again equals the golden file."""
+    import pandas as pd
+
+    from dcmdt import dicom_io, measured
+    from dcmdt.cli import main
+    from dcmdt.config import load_config
+    from dcmdt.validation import design
+    wf_cfg = load_config("test")["workflow"]
+    golden = json.loads((ROOT / "tests/golden/test/validation_metrics.json").read_text())
+    imported, metrics_only = tmp_path / "imported", tmp_path / "metrics_only"
+    for c in design(wf_cfg):
+        src = ROOT / "data_synthetic/test" / c.name
+        dirs = dicom_io.export_dataset(measured.load(src), tmp_path / "dcm" / c.name,
+                                       "classic" if c.speed == "slow" else "enhanced")
+        assert main(["import-dicom", *map(str, dirs), "--condition",
+                     f"speed={c.speed},fluid={c.fluid},fill={c.fill}",
+                     "--out", str(imported / c.name), "--profile", "test"]) == 0
+        assert main(["metrics", "--measured", str(src), "--out", str(tmp_path / "m" / c.name)]) == 0
+        table = pd.read_csv(tmp_path / "m" / c.name / "metrics.csv")
+        measured.write_metrics_set(metrics_only / c.name, measured.load(src).condition,
+                                   table[["time_s", "segment", "mean_velocity_cm_s",
+                                          "peak_velocity_cm_s"]].copy(), 2.0,
+                                   {"source": "tests: dcmdt metrics of " + c.name})
+
+    def run(measured_dir):
+        args = [*PROFILE] + ([f"workflow={{measured_dir: {measured_dir}}}"] if measured_dir
+                             else [])
+        r = _snakemake(*args)
+        assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+        return json.loads((ROOT / "reports/test/validation_metrics.json").read_text()), \
+            (ROOT / "reports/test/report.html").read_text()
+
+    def golden_row(r):
+        return next(g for g in golden["conditions"] if all(
+            g[k] == r[k] for k in ("speed", "fluid", "fill", "segment")))
+    try:
+        new, _ = run(imported)
+        for r in new["conditions"]:
+            g = golden_row(r)["tss_mean_velocity"]
+            if g is not None:
+                assert abs(r["tss_mean_velocity"] ** 0.5 - g ** 0.5) <= 1e-3, r
+        for f in ("speed", "fluid", "fill"):
+            assert new["anova"]["measured"][f]["effect"] == pytest.approx(
+                golden["anova"]["measured"][f]["effect"], abs=0.01)
+        new, page = run(metrics_only)
+        assert new["anova"]["measured"] is None and new["anova"]["twin"] is not None
+        assert "no bottom-wall shear" in new["skipped"][0] and "Skipped" in page
+        for r in new["conditions"]:
+            g = golden_row(r)["tss_mean_velocity"]
+            if g is not None:
+                assert r["tss_mean_velocity"] == pytest.approx(g, rel=1e-3, abs=1e-6), r
+    finally:
+        new, _ = run(None)
+    assert regression(new, golden) == []

@@ -20,7 +20,10 @@ RANKS = WF["ranks"]
 SIM_RES = WF["resources"]["simulate"]
 ANA_RES = WF["resources"]["analysis"]
 RESULTS = f"results/{PROFILE}"
-DATA = f"data_synthetic/{PROFILE}"
+SYNTHETIC = f"data_synthetic/{PROFILE}"       # the committed synthetic DCM (`snakemake synthetic`)
+# the measured data sets the twin is compared with: one directory per condition, maps
+# (synthetic or imported DICOM) or metrics-only (docs/observation.md)
+DATA = WF["measured_dir"] or SYNTHETIC
 
 
 wildcard_constraints:

@@ -33,7 +33,7 @@ rule synthetic:
     output:
         f"{RESULTS}/synthetic_installed.json",
     params:
-        target=DATA,
+        target=SYNTHETIC,
         conditions=CONDITIONS,
         truth_effects=WF["truth_effects"],
         noise_seeds={c: noise_seed(c) for c in CONDITIONS},
