@@ -249,6 +249,9 @@ def build_parser() -> argparse.ArgumentParser:
     ch.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a config key, e.g. --set channel.physics.c0_m_s=8")
     ch.add_argument("--quiet", action="store_true")
+    ch.add_argument("--reuse", action="store_true",
+                    help="the workflow's: keep a complete run of this config in --out (analyse "
+                         "it again); discard anything else there and run afresh")
     di = sub.add_parser("import-dicom", help="PC-MRI DICOM series (one directory per slice) "
                                             "-> a measured data set")
     di.add_argument("series", nargs="+", type=Path, metavar="SERIES_DIR",
@@ -263,9 +266,6 @@ def build_parser() -> argparse.ArgumentParser:
                          "centre is nearest the slice's x position)")
     di.add_argument("--profile", default="quick", choices=PROFILES,
                     help="whose geometry places the segments and names the wave speeds")
-    ch.add_argument("--reuse", action="store_true",
-                    help="the workflow's: keep a complete run of this config in --out (analyse "
-                         "it again); discard anything else there and run afresh")
     return parser
 
 
