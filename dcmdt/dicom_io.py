@@ -9,8 +9,9 @@ multi-frame MR Image objects (one file per image kind, a frame per dynamic). Per
   (enhanced, MR Image Frame Type Sequence); anything else is not a PC image and is refused;
 - velocity: rescaled value R = stored x RescaleSlope + RescaleIntercept (the Pixel Value
   Transformation Sequence in enhanced objects); R is the velocity in cm/s when RescaleType
-  (0028,1054) is `CM/S`, otherwise a phase whose full stored range +-2^(BitsStored - 1)
-  spans +-VENC: v = VENC R / 2^(BitsStored - 1);
+  (0028,1054) is `CM/S`, otherwise a phase whose full rescaled range +-2^BitsStored spans
+  +-VENC: v = VENC R / 2^BitsStored (Siemens: 12 bits stored 0 ... 4095, slope 2, intercept
+  -4096, so R runs -4096 ... 4094);
 - VENC: Velocity Encoding Maximum Value (0018,9217), in the MR Velocity Encoding Sequence
   (0018,9197) or at the top level; where a vendor keeps it in a private tag, `venc_cm_s`
   supplies it and the manifest says so;
@@ -61,11 +62,12 @@ def _base(ds, study_uid: str, series_uid: str, frame_uid: str) -> None:
 
 
 def _stored_phase(v_cm_s: np.ndarray, venc: float) -> tuple[np.ndarray, float, float]:
-    """Stored values 0 ... 2^BITS - 1 with slope 2, intercept -2^BITS: R = v / VENC 2^(BITS-1)."""
-    half = 2 ** (BITS - 1)
-    r = np.clip(np.nan_to_num(v_cm_s, nan=0.0) / venc * half, -half, half - 1)
-    stored = np.round((r + 2 * half) / 2.0).astype(np.uint16)
-    return stored, 2.0, -2.0 * half
+    """Stored values 0 ... 2^BITS - 1 with slope 2, intercept -2^BITS (the Siemens layout):
+    R = v / VENC 2^BITS, one stored step = VENC / 2^(BITS - 1)."""
+    full = 2 ** BITS
+    r = np.clip(np.nan_to_num(v_cm_s, nan=0.0) / venc * full, -full, full - 2)
+    stored = np.round((r + full) / 2.0).astype(np.uint16)
+    return stored, 2.0, -float(full)
 
 
 def _stored_magnitude(m: np.ndarray) -> tuple[np.ndarray, float, float]:
@@ -323,7 +325,7 @@ def read_slice(series_dir: Path, venc_cm_s: float | None = None) -> dict:
     for f in phase:
         r = f["pixels"].astype(float) * f["slope"] + f["intercept"]
         vel.append(r if f["rescale_type"].upper() == "CM/S"
-                   else venc * r / 2 ** (f["bits"] - 1))
+                   else venc * r / 2 ** f["bits"])
     m = np.stack([f["pixels"].astype(float) * f["slope"] + f["intercept"] for f in mag])
     full = float(np.percentile(m, 99)) if m.max() > 0 else 1.0
     roi = m >= ROI_FRACTION * full

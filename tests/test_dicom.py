@@ -1,8 +1,8 @@
 """PC-MRI DICOM in (issue 9): the committed synthetic data sets written out as DICOM by the
 tests themselves (classic single-frame and enhanced multi-frame MR objects) and imported back.
 
-Known answers: the stored phase is 12 bits over +-VENC with slope 2, so a velocity comes back
-within half a step, VENC / 2048; the ROI, times and geometry come back exactly. The TSS of the
+Known answers: the stored phase is 12 bits over +-VENC (slope 2, intercept -4096, the Siemens
+layout), one step VENC / 2048, so a velocity comes back within half a step, VENC / 4096; the ROI, times and geometry come back exactly. The TSS of the
 comparison cannot move by more than the import's own difference: TSS is a squared Euclidean
 distance, so |sqrt(TSS(twin, imported)) - sqrt(TSS(twin, original))| <= sqrt(TSS(original,
 imported)) for any twin series. Every defect is refused naming the file and the tag.
@@ -57,7 +57,7 @@ def test_round_trip_recovers_the_field(tmp_path, kind):
         b = back.slices[seg]
         assert (b.roi == s.roi).all()
         err = np.abs(b.velocity_cm_s[s.roi] - s.velocity_cm_s[s.roi]).max()
-        assert err <= venc / 2048 * (1 + 1e-6)
+        assert err <= venc / 4096 * (1 + 1e-6)
 
 
 def test_missing_venc_is_refused_then_supplied(tmp_path):
