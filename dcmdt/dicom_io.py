@@ -257,6 +257,9 @@ def read_slice(series_dir: Path, venc_cm_s: float | None = None) -> dict:
     geometry; every inconsistency raises DicomImportError naming the file and the tag."""
     import pydicom
     from pydicom.errors import InvalidDicomError
+    if not Path(series_dir).is_dir():
+        raise DicomImportError(f"{series_dir}: no such directory (SERIES_DIR: one slice's "
+                               "PC-MRI series)")
     files = sorted(p for p in Path(series_dir).iterdir() if p.is_file())
     if not files:
         raise DicomImportError(f"{series_dir}: no files (a directory of one slice's PC-MRI "

@@ -110,6 +110,8 @@ def test_inconsistent_geometry_mixed_series_and_non_pc_are_refused(tmp_path):
     (tmp_path / "junk" / "x.dcm").write_text("not dicom")
     with pytest.raises(dicom_io.DicomImportError, match=r"x\.dcm: not a DICOM file"):
         dicom_io.read_slice(tmp_path / "junk")
+    with pytest.raises(dicom_io.DicomImportError, match="nowhere: no such directory"):
+        dicom_io.read_slice(tmp_path / "nowhere")
 
 
 def _measured_summary(data_dir, out):
