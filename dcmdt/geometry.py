@@ -91,6 +91,17 @@ def _level_for_area_fraction(R: float, fraction: float) -> float:
     return 0.5 * (lo + hi)
 
 
+def hydrostatic_pressures(R: float, fill_fraction: float, rho: float, g: float) -> dict:
+    """Hydrostatic pressure of a lumen of radius R filled to `fill_fraction` of its cross-section
+    (the settled level of the continuum): at the bottom, rho g (level + R), and averaged over the
+    wetted cross-section, rho g (level - centroid height)."""
+    level = _level_for_area_fraction(R, fill_fraction)
+    z = np.linspace(-R, level, 2001)
+    width = 2.0 * np.sqrt(np.clip(R * R - z * z, 0.0, None))
+    depth_mean = float(np.sum(width * (level - z)) / np.sum(width))
+    return {"level_m": level, "bottom_pa": rho * g * (level + R), "mean_pa": rho * g * depth_mean}
+
+
 def _disk(radius: float, spacing: float, x: float, z_max: float = math.inf) -> np.ndarray:
     """Square grid of points in the disk r <= radius of the plane at x, below z_max."""
     n = int(math.floor(radius / spacing))

@@ -27,9 +27,15 @@ DEVIATIONS = [
      "fluid (SPEC 1.2); the segment drive is a force controller on that tether."),
     ("Resolution", "quick/test profiles use 4 mm fluid spacing (2,341-3,700 particles); the "
      "paper 2.35 mm."),
-    ("Particle clustering", "The SPH fluid clusters (Lucy kernel pairing): most particles share a "
-     "position with others (run.json clustered_particle_fraction); near-wall resolution and wall "
-     "shear suffer (docs/engine.md section 7)."),
+    ("Particle clustering", "The SPH fluid clusters (Lucy's kernel is not positive definite in 3D: "
+     "clusters of ~3 particles 1.5 spacings apart): most particles share a position with others "
+     "(run.json clustered_particle_fraction); near-wall resolution and wall shear suffer "
+     "(docs/engine.md section 7)."),
+    ("Viscosity under the fluid's weight", "The viscosities are calibrated in an uncompressed box. "
+     "Compressed as the twin's fluid is by its weight (0.3-1.2 %), the same scheme acts as "
+     "LOVIS 33-63 mPa s (target 26) and HIVIS 95-100 mPa s (85): the fluids' contrast is 1.6-2.9 "
+     "instead of 3.3, smallest at the bottom wall, which damps the fluid effect on wall shear "
+     "(benchmarks/viscosity_pressure.py; docs/engine.md section 4)."),
     ("Shear-rate gradient", "Scanner shear rates use central differences over 2L (correct); the "
      "paper's eqs. 16-17 divide by L, doubling them (`shear_convention: paper`). At 1.1 mm voxels "
      "the bottom-wall value reads 28 % below the true wall shear of a Poiseuille flow "

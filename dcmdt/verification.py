@@ -21,13 +21,19 @@ from .trajectory import read_dump
 
 def kolmogorov_viscosity(p: SimulationParams, cells: int = 12, amplitude_m_s: float = 0.01,
                          spin_up_decay_times: float = 3.0, average_decay_times: float = 6.0,
-                         workdir: Path | None = None) -> dict:
+                         compression: float = 0.0, workdir: Path | None = None) -> dict:
     """Effective viscosity of the fluid model of `p` from a steady Kolmogorov flow.
 
     A periodic box driven by the body force f_x = F sin(k z) reaches u_x = F / (nu k^2) sin(k z)
     (Navier-Stokes, exact). We spin up for `spin_up_decay_times` viscous times 1 / (nu k^2),
     average the amplitude 2 <u_x sin(k z)> over `average_decay_times` more, and return
     nu_eff = F / (k^2 u_amplitude). F is chosen for an amplitude of ~1 cm/s, the DCM's flow.
+
+    `compression` runs the same flow with the particle mass raised by that fraction (number
+    density above rho0 / m), as the twin's fluid is compressed under its own weight: on the
+    starting lattice the Tait pressure is B [(1 + compression)^7 - 1], B = c0^2 rho0 / 7.
+    Measured: the particles then cluster until the summation density reads ~rho0 again (the
+    steady pressure returns to ~0), and the effective viscosity rises (docs/engine.md 4, 7).
     The amplitude fluctuates by 12-18 % (particle noise): averaged over 2 decay times the
     estimate scattered by +-6 % between runs that differ only in round-off (HIVIS 89 vs
     94 mPa s); over 6 it is within 1 % of the longer average.
@@ -43,7 +49,8 @@ def kolmogorov_viscosity(p: SimulationParams, cells: int = 12, amplitude_m_s: fl
     spin = int(math.ceil(spin_up_decay_times * t_visc / p.numerics.dt_s))
     avg = int(math.ceil(average_decay_times * t_visc / p.numerics.dt_s))
     every = max(1, avg // 200)
-    mass = p.fluid.rho0_kg_m3 * s ** 3
+    tait_b = p.numerics.c0_m_s ** 2 * p.fluid.rho0_kg_m3 / 7.0
+    mass = p.fluid.rho0_kg_m3 * (1.0 + compression) * s ** 3
     lines = ["units si", "atom_style sph", "boundary p p p", f"lattice sc {s:.8g}",
              f"region box block 0 {cells} 0 {cells} 0 {cells}", "create_box 4 box",
              "create_atoms 1 box", f"mass * {mass:.8g}",
@@ -55,7 +62,8 @@ def kolmogorov_viscosity(p: SimulationParams, cells: int = 12, amplitude_m_s: fl
               "fix drive all addforce v_fx 0.0 0.0",
               f"timestep {p.numerics.dt_s:.10g}", "fix integrate all sph",
               "variable proj atom 2.0*vx*sin(v_k*z)", "compute amp all reduce ave v_proj",
-              "thermo_style custom step c_amp", f"thermo {every}",
+              "compute rho all sph/rho/atom", "compute rhoavg all reduce ave c_rho",
+              "thermo_style custom step c_amp c_rhoavg", f"thermo {every}",
               f"run {spin}", f"run {avg}"]
     with tempfile.TemporaryDirectory(dir=workdir) as tmp:
         (Path(tmp) / "in.shear").write_text("\n".join(lines) + "\n")
@@ -65,17 +73,18 @@ def kolmogorov_viscosity(p: SimulationParams, cells: int = 12, amplitude_m_s: fl
     rows = []
     for line in out.stdout.splitlines():
         parts = line.split()
-        if len(parts) == 2:
+        if len(parts) == 3:
             try:
-                rows.append((int(parts[0]), float(parts[1])))
+                rows.append((int(parts[0]), float(parts[1]), float(parts[2])))
             except ValueError:
                 pass
-    step, amp = np.array(rows).T if rows else (np.zeros(0), np.zeros(0))
+    step, amp, rho = np.array(rows).T if rows else (np.zeros(0), np.zeros(0), np.zeros(0))
     steady = step > spin
     if steady.sum() < 20:
         raise RuntimeError("Kolmogorov-flow run produced no steady data:\n" + out.stdout[-2000:])
     u_amp = float(amp[steady].mean())
     nu_eff = force / (k * k * u_amp)
+    tait = lambda r: tait_b * ((r / p.fluid.rho0_kg_m3) ** 7 - 1.0)
     return {"fluid": p.fluid.name, "numerics": p.numerics.name, "flow": "Kolmogorov",
             "nu_target_m2_s": nu, "nu_effective_m2_s": nu_eff,
             "viscosity_target_pa_s": p.fluid.viscosity_pa_s,
@@ -83,6 +92,9 @@ def kolmogorov_viscosity(p: SimulationParams, cells: int = 12, amplitude_m_s: fl
             "relative_error": nu_eff / nu - 1.0, "wavelength_m": L,
             "amplitude_m_s": u_amp, "amplitude_expected_m_s": amplitude_m_s,
             "amplitude_std_m_s": float(amp[steady].std()),
+            "compression": compression,
+            "start_pressure_pa": tait(float(rho[0])),
+            "steady_pressure_pa": tait(float(rho[steady].mean())),
             "simulated_s": float(step[-1] * p.numerics.dt_s)}
 
 

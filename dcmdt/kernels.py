@@ -1,0 +1,45 @@
+"""SPH kernel shapes and their 3D Fourier transforms: why the engine's fluid clusters.
+
+A kernel W acts, through the SPH pressure force at pressure p > 0, like the pair potential
+2 m^2 p / rho^2 W(r). A bounded pair potential whose Fourier transform is negative somewhere has
+a clustered ground state (a cluster crystal); a positive-definite one does not (Dehnen & Aly
+2012, MNRAS 425, 1068, for SPH). Lucy's kernel, the SPH package's only one, is positive definite
+in 1D but not in 3D; Wendland's C2 function is positive definite in 3D. docs/engine.md section 7.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def lucy(q: np.ndarray) -> np.ndarray:
+    """Lucy's kernel shape (1 + 3q)(1 - q)^3 for q = r / support < 1 (unnormalised)."""
+    q = np.asarray(q, dtype=float)
+    return np.where(q < 1, (1 + 3 * q) * (1 - q) ** 3, 0.0)
+
+
+def wendland_c2(q: np.ndarray) -> np.ndarray:
+    """Wendland's C2 shape (1 - q)^4 (1 + 4q) (unnormalised)."""
+    q = np.asarray(q, dtype=float)
+    return np.where(q < 1, (1 + 4 * q) * (1 - q) ** 4, 0.0)
+
+
+def fourier_3d(shape, kh: np.ndarray, samples: int = 4001) -> np.ndarray:
+    """3D Fourier transform of the radial function shape(r / H) at wavenumbers kh = k H, over its
+    value at k = 0 (so 1 at kh -> 0): 4 pi int r^2 W sin(kr)/(kr) dr / 4 pi int r^2 W dr."""
+    q = np.linspace(0.0, 1.0, samples)
+    w = shape(q) * q * q
+    kh = np.atleast_1d(np.asarray(kh, dtype=float))
+    sinc = np.sinc(np.outer(kh, q) / np.pi)          # sin(x)/x
+    return np.trapezoid(w * sinc, q, axis=1) / np.trapezoid(w, q)
+
+
+def cluster_prediction(support_over_spacing: float, kh_max: float = 40.0) -> dict:
+    """Where Lucy's transform is most negative, kH*, and what it predicts for the fluid: a density
+    modulation of wavelength 2 pi H / kH* and (wavelength / spacing)^3 particles per cluster."""
+    kh = np.linspace(0.05, kh_max, 4000)
+    f = fourier_3d(lucy, kh)
+    i = int(np.argmin(f))
+    wavelength = 2 * np.pi / kh[i] * support_over_spacing
+    return {"kh_min": float(kh[i]), "transform_min": float(f[i]),
+            "wavelength_over_spacing": float(wavelength),
+            "particles_per_cluster": float(wavelength ** 3)}
