@@ -36,3 +36,9 @@ def fast_run(runs_dir):
     out = runs_dir / "test_fast"
     return out, simulate(out, "--profile", "test", "--speed", "fast", "--duration", "5",
                          "--ranks", "2")
+
+
+def pytest_collection_modifyitems(session, config, items):
+    """The SLURM module last: it reuses the twin runs that tests/test_workflow.py leaves in
+    results/test/ (tests/test_cluster_slurm.py)."""
+    items.sort(key=lambda item: item.path.name == "test_cluster_slurm.py")
