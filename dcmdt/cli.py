@@ -398,6 +398,12 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"dcmdt: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        # Ctrl-C or SIGTERM (a job's time limit): LAMMPS is stopped and the run marked
+        # interrupted (dcmdt.lammps_env.follow); what was checkpointed stays
+        print("dcmdt: interrupted; a twin run resumes from its last checkpoint with --resume "
+              "(the workflow does this itself)", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@ import re
 import shutil
 import subprocess
 import sys
+import threading
 from importlib import metadata
 from pathlib import Path
 
@@ -88,3 +89,55 @@ def lammps_version() -> str:
                          env=environment(), timeout=60).stdout
     m = re.search(r"Large-scale Atomic/Molecular Massively Parallel Simulator - (.+)", out)
     return m.group(1).strip() if m else "unknown"
+
+
+def follow(cmd: list[str], cwd: Path, parse, on_row, on_marker=None,
+           tail_lines: int = 30) -> str | None:
+    """Run a LAMMPS command line in its own process group and follow its screen to the end.
+
+    `DCMDT_DONE` marks an input that finished; other `DCMDT_...` lines go to `on_marker` (their
+    words); a line with `ERROR` is the failure; any other line that `parse` turns into a row goes
+    to `on_row`, which returns a failure text (LAMMPS is then stopped) or None. Returns the
+    failure, or None when the input finished and LAMMPS exited 0. Ctrl-C or a SIGTERM (what
+    SLURM sends at a job's time limit) stops LAMMPS and raises KeyboardInterrupt, so that the
+    caller records the run as interrupted, to be resumed.
+    """
+    import signal
+
+    def _terminate(signum, frame):
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    restore = None
+    if threading.current_thread() is threading.main_thread():
+        restore = signal.signal(signal.SIGTERM, _terminate)
+    proc = subprocess.Popen(cmd, cwd=cwd, env=environment(), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, bufsize=1,
+                            start_new_session=True)
+    failure, done, tail = None, False, []
+    try:
+        for line in proc.stdout:
+            tail = (tail + [line.rstrip()])[-tail_lines:]
+            if line.startswith("DCMDT_DONE"):
+                done = True
+            elif line.startswith("DCMDT_"):
+                if on_marker is not None:
+                    on_marker(line.split())
+            elif "ERROR" in line:
+                failure = f"LAMMPS stopped: {line.strip()}"
+            elif failure is None and (row := parse(line)) is not None:
+                failure = on_row(row)
+                if failure:
+                    os.killpg(proc.pid, signal.SIGTERM)
+                    break
+        proc.wait()
+    except KeyboardInterrupt:
+        os.killpg(proc.pid, signal.SIGTERM)
+        proc.wait()
+        raise
+    finally:
+        if restore is not None:
+            signal.signal(signal.SIGTERM, restore)
+    if failure is None and (proc.returncode != 0 or not done):
+        failure = (f"LAMMPS exited with code {proc.returncode} before finishing; last output:\n"
+                   + "\n".join(tail[-10:]))
+    return failure

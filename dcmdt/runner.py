@@ -16,8 +16,6 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
-import signal
 import subprocess
 import sys
 import time
@@ -249,49 +247,36 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
         write_json(out / "rheology.json", rheology.driver_spec(p, classes, plan.dt_s))
     cmd = lammps_env.command("in.lmp", "log.lammps" if not first_step else f"log.{first_step}.lammps",
                              ranks, "rheology.json" if classes else None)
-    t0 = time.time()
-    proc = subprocess.Popen(cmd, cwd=out, env=lammps_env.environment(), stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, bufsize=1,
-                            start_new_session=True)
-    failure, done, last_step, tail = None, False, first_step, []
     thermo_f = open(out / "thermo.csv", "w", newline="")
     writer = csv.writer(thermo_f)
     writer.writerow(THERMO_KEYS + [f"occlusion_{k}" for k in range(1, p.geometry.segments + 1)])
     for row in thermo_rows:
         writer.writerow([row[k] for k in THERMO_KEYS] + row["occlusion"])
     seen_steps = {int(r["step"]) for r in thermo_rows}
+    last_step = first_step
+
+    def on_marker(words: list[str]) -> None:
+        if words[0] == "DCMDT_CHECKPOINT":
+            _, chunk, step, file = words
+            rd.add_checkpoint(int(chunk), int(step), file)
+            thermo_f.flush()
+
+    def on_row(row: dict) -> str | None:
+        nonlocal last_step
+        step = int(row["step"])
+        if step in seen_steps:
+            return None
+        seen_steps.add(step)
+        writer.writerow([row[k] for k in THERMO_KEYS] + row["occlusion"])
+        last_step = step
+        progress.update(step)
+        return health.check(row)
+
+    t0 = time.time()
     try:
-        for line in proc.stdout:
-            tail = (tail + [line.rstrip()])[-30:]
-            if line.startswith("DCMDT_CHECKPOINT"):
-                _, chunk, step, file = line.split()
-                rd.add_checkpoint(int(chunk), int(step), file)
-                thermo_f.flush()
-                continue
-            if line.startswith("DCMDT_DONE"):
-                done = True
-                continue
-            if "ERROR" in line:
-                failure = f"LAMMPS stopped: {line.strip()}"
-                continue
-            row = _parse_thermo(line, p.geometry.segments)
-            if row is None:
-                continue
-            step = int(row["step"])
-            if step in seen_steps:
-                continue
-            seen_steps.add(step)
-            writer.writerow([row[k] for k in THERMO_KEYS] + row["occlusion"])
-            last_step = step
-            progress.update(step)
-            failure = health.check(row)
-            if failure:
-                os.killpg(proc.pid, signal.SIGTERM)
-                break
-        proc.wait()
+        failure = lammps_env.follow(cmd, out, lambda line: _parse_thermo(line, p.geometry.segments),
+                                    on_row, on_marker)
     except KeyboardInterrupt:
-        os.killpg(proc.pid, signal.SIGTERM)
-        proc.wait()
         status.update(status="interrupted", last_step=last_step)
         write_json(rd.run_json, status)
         progress.message(f"interrupted at step {last_step}; resume with --resume")
@@ -300,9 +285,6 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
     finally:
         thermo_f.close()
     wall = time.time() - t0
-    if failure is None and (proc.returncode != 0 or not done):
-        failure = (f"LAMMPS exited with code {proc.returncode} before finishing; last output:\n"
-                   + "\n".join(tail[-10:]))
     steps_run = last_step - first_step
     status.update(
         wall_seconds=round(wall + status["wall_seconds_previous"], 2),

@@ -14,11 +14,8 @@ import csv
 import glob
 import json
 import math
-import os
 import re
 import shutil
-import signal
-import subprocess
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -144,43 +141,25 @@ def run_channel(r: ChannelRun, out: Path, ranks: int = 1, quiet: bool = False,
     progress.message(f"starting: {n0} fluid + {status['membrane_particles']} membrane/wall "
                      f"particles, dt {dt:.3g} s, {total} steps, {ranks} MPI rank(s)")
     cmd = lammps_env.command("in.lmp", "log.lammps", ranks)
-    t0 = time.time()
-    proc = subprocess.Popen(cmd, cwd=out, env=lammps_env.environment(), stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, bufsize=1, start_new_session=True)
-    failure, done, tail, rows = None, False, [], []
+    rows = []
     with open(out / "thermo.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(list(THERMO) + [f"lift_{k}_m" for k in range(g.n_last + 1)])
+
+        def on_row(row: dict) -> str | None:
+            rows.append(row)
+            w.writerow([row[k] for k in THERMO] + row["lift_m"])
+            progress.update(int(row["step"]))
+            return _check(row, n0, phys.rho0_kg_m3, r, settle)
+
+        t0 = time.time()
         try:
-            for line in proc.stdout:
-                tail = (tail + [line.rstrip()])[-20:]
-                if line.startswith("DCMDT_DONE"):
-                    done = True
-                    continue
-                if "ERROR" in line:
-                    failure = f"LAMMPS stopped: {line.strip()}"
-                    continue
-                row = _parse(line, g.n_last + 1)
-                if row is None:
-                    continue
-                rows.append(row)
-                w.writerow([row[k] for k in THERMO] + row["lift_m"])
-                progress.update(int(row["step"]))
-                failure = _check(row, n0, phys.rho0_kg_m3, r, settle)
-                if failure:
-                    os.killpg(proc.pid, signal.SIGTERM)
-                    break
-            proc.wait()
+            failure = lammps_env.follow(cmd, out, lambda line: _parse(line, g.n_last + 1), on_row)
         except KeyboardInterrupt:
-            os.killpg(proc.pid, signal.SIGTERM)
-            proc.wait()
             status.update(status="interrupted")
             write_json(out / "run.json", status)
             raise
     wall = time.time() - t0
-    if failure is None and (proc.returncode != 0 or not done):
-        failure = (f"LAMMPS exited with code {proc.returncode} before finishing; last output:\n"
-                   + "\n".join(tail[-8:]))
     status.update(wall_seconds=round(wall, 2), finished=time.strftime("%Y-%m-%dT%H:%M:%S"))
     if failure:
         status.update(status="failed", failure=failure)
