@@ -213,6 +213,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "reused, e.g. the signatures shared by data sets of one condition")
     dv.add_argument("--jobs", type=_ranks, default=None,
                     help="simulations side by side (default: 2, or 1 on one core)")
+    dv.add_argument("--name-only", action="store_true",
+                    help="name the effect from the signature runs and stop: no calibration "
+                         "run (the parameter is the linear estimate; 'after' is the baseline)")
     dv.add_argument("--quiet", action="store_true")
 
     mt = sub.add_parser("metrics", help="flow metrics (SPEC 3) of a run or a measured data set")
@@ -331,14 +334,14 @@ def main(argv: list[str] | None = None) -> int:
                 v = discovery.discover(args.measured, args.profile, args.out, args.jobs,
                                        quiet=args.quiet,
                                        log=lambda m: print(m, file=sys.stderr, flush=True),
-                                       runs=args.runs)
+                                       runs=args.runs, calibrate=not args.name_only)
             except measured.MeasuredDataError as exc:
                 print(f"dcmdt: error: {exc}", file=sys.stderr)
                 return 2
             except SimulationUnstable as exc:
                 print(f"dcmdt: simulation stopped: {exc}", file=sys.stderr)
                 return 3
-            print(json.dumps({k: v[k] for k in ("effect", "parameters", "warning",
+            print(json.dumps({k: v[k] for k in ("effect", "parameters", "calibrated", "warning",
                                                  "tss_before_total", "tss_after_total",
                                                  "wall_seconds")}
                              | {"verdict": str(args.out / "verdict.json"),

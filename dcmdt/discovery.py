@@ -398,11 +398,14 @@ def _condition_name(c: dict) -> str:
 
 
 def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
-             quiet: bool = True, log=print, runs: Path | None = None) -> dict:
+             quiet: bool = True, log=print, runs: Path | None = None,
+             calibrate: bool = True) -> dict:
     """`dcmdt discover`: the verdict (written to OUT/verdict.json with OUT/discovery.html).
     Simulations go to `runs` (default OUT/runs), one directory per condition; complete runs
     there are reused, so discoveries of several data sets of one condition share the baseline,
-    replicate and signature runs."""
+    replicate and signature runs. With `calibrate=False` (`--name-only`) the named effect keeps
+    its linear estimate from the signature and no calibration run is made: the verdict then
+    rests on the nine runs per condition alone, and its "after" is the baseline."""
     t0 = time.time()
     out = Path(out)
     runs_root = Path(runs) if runs is not None else out / "runs"
@@ -496,6 +499,9 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
             after_twin = {st.name: _offset(st.base, theta) for st in states}
             calibration.append({"theta": theta, "chi2": sel["scores"][effect]["chi2"],
                                 "source": "analytic (scanner offset)"})
+        elif not calibrate:
+            calibration.append({"theta": theta, "chi2": sel["scores"][effect]["chi2"],
+                                "source": "linear estimate (named only: no calibration run)"})
         else:
             from .runner import SimulationUnstable
 
@@ -612,6 +618,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         "n_observations_calibration": sel["n_observations"],
         "confounded_with": sel["confounded_with"], "warning": warning,
         "signature_cosine": sel["signature_cosine"], "calibration": calibration,
+        "calibrated": effect != "none" and (cands[effect].scanner or calibrate),
         "tss_before": tss_before, "tss_after": tss_after,
         "tss_before_total": round(sum(tss_before.values()), 6),
         "tss_after_total": round(sum(tss_after.values()), 6),

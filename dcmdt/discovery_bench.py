@@ -35,19 +35,20 @@ def truth_of(case_dir: Path, gamma_ref: float = 27.0) -> dict:
 
 
 def score(cases: list[Path], profile: str, out: Path, runs: Path, log=print,
-          jobs: int = 2) -> dict:
+          jobs: int = 2, name_only: frozenset[str] = frozenset()) -> dict:
     """Discover every case (sharing `runs`), score against the truth. The first case makes the
-    shared runs (two at a time); the others then run side by side, one simulation each."""
+    shared runs (two at a time); the others then run side by side, one simulation each. Cases
+    named in `name_only` are named without calibration runs (`dcmdt discover --name-only`)."""
     from concurrent.futures import ThreadPoolExecutor
 
     def verdict(case: Path, j: int) -> dict:
         try:
             return discovery.discover(case, profile, Path(out) / case.name, runs=runs, log=log,
-                                      jobs=j)
+                                      jobs=j, calibrate=case.name not in name_only)
         except Exception as exc:        # one failed case is a result, not the end of the table
             return {"effect": "error", "error": f"{type(exc).__name__}: {exc}", "parameters": {},
                     "warning": None, "tss_before_total": 0.0, "tss_after_total": 0.0,
-                    "tss_noise_floor_total": None,
+                    "tss_noise_floor_total": None, "calibrated": False,
                     "simulator_runs": {"total": None, "run_this_call": None},
                     "wall_seconds": None}
     verdicts = {cases[0]: verdict(cases[0], jobs)} if cases else {}
@@ -62,6 +63,7 @@ def score(cases: list[Path], profile: str, out: Path, runs: Path, log=print,
         rows.append({"case": case.name, "true_effect": truth["effect"],
                      "true_theta": truth["theta"], "named": v["effect"], "theta": theta,
                      "warning": v["warning"], "error": v.get("error"),
+                     "calibrated": v["calibrated"],
                      "tss_before": before, "tss_after": after,
                      "tss_reduction": round(1 - after / before, 4) if before > 0 else None,
                      "tss_noise_floor": v["tss_noise_floor_total"],

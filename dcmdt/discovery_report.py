@@ -106,6 +106,10 @@ def write_page(path: Path, verdict: dict, states, after: dict) -> None:
         f"simulator runs; {verdict['wall_seconds']} s.</p>",
         f"<h2>Verdict: {head}</h2>",
         f"<p>{html.escape(verdict['warning'])}</p>" if verdict["warning"] else "",
+        ("<p><b>Named only</b> (<code>--name-only</code>): the parameter is the linear estimate "
+         "from the signature, no calibration run was made, so the twin “after” is the "
+         "baseline and the gap below is not closed.</p>")
+        if e != "none" and not verdict.get("calibrated", True) else "",
         f"<p>TSS of the mean velocity on held-out dynamics: {verdict['tss_before_total']:.4g} "
         f"before, {verdict['tss_after_total']:.4g} after (cm²/s²); χ² {verdict['chi2_before_held_out']:.4g}"
         f" → {verdict['chi2_after_held_out']:.4g}. The noise floor — the TSS a perfect model "

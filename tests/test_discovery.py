@@ -11,7 +11,7 @@ calibration is held to its tolerance and to a closed gap — the held-out TSS at
 falls to the noise floor (the TSS a perfect model scores: baseline against replicate plus the
 scanner's noise; 0.53 cm^2/s^2 here, above the TSS of every occlusion, rheology and null case,
 whose mean-velocity gap a 50 % cut cannot resolve) — in 6 of the 8 effect cases of the
-benchmark, and in each of the four run here.
+benchmark, and in each of the four calibrated here.
 """
 from __future__ import annotations
 
@@ -23,13 +23,14 @@ from .conftest import ROOT
 
 pytestmark = [pytest.mark.lammps, pytest.mark.slow]
 
-# The suite runs one case per effect (the smaller of each pair: the harder one to name) and the
-# three null seeds (they cost no run beyond the shared nine); `python benchmarks/discovery.py
-# --profile test` scores all eleven, including the two measured calibration misses
-# (occlusion x 1.15, rheology n 0.5: docs/discovery.md). Eleven cases took 19 min of the suite.
-IN_SUITE = ("timing_0.5", "tilt_5", "occlusion_0.75", "rheology_0.7", "null_a", "null_b", "null_c")
-CASES = sorted(d for d in (ROOT / "data_synthetic" / "discovery_test").iterdir()
-               if d.name in IN_SUITE)
+# Every case is named (two magnitudes of each effect, three null seeds: no run beyond the
+# shared nine). Calibration runs are made for one magnitude of each effect: timing 0.5 s and
+# tilt 5 deg (the smaller), occlusion x 0.75 and rheology n 0.3 (the benchmark's other two are
+# its measured misses, single chaotic calibration runs: docs/discovery.md); the others are
+# named only (`dcmdt discover --name-only`). `python benchmarks/discovery.py --profile test`
+# calibrates all eight; calibrating all eight took 19 min of the suite.
+CASES = sorted((ROOT / "data_synthetic" / "discovery_test").iterdir())
+CALIBRATED = ("timing_0.5", "tilt_5", "occlusion_0.75", "rheology_0.7")
 # calibrated theta within this of the truth (theta: rheology 1 - n; occlusion scale - 1;
 # timing s; tilt degrees): a quarter to a half of the smaller magnitude tested
 TOLERANCE = {"rheology": 0.12, "timing_offset_s": 0.25, "occlusion_scale": 0.06, "tilt_deg": 2.5}
@@ -38,7 +39,8 @@ TOLERANCE = {"rheology": 0.12, "timing_offset_s": 0.25, "occlusion_scale": 0.06,
 @pytest.fixture(scope="module")
 def scored(tmp_path_factory):
     out = tmp_path_factory.mktemp("discovery")
-    result = score(CASES, "test", out, out / "runs", log=lambda m: None)
+    name_only = frozenset(c.name for c in CASES if c.name not in CALIBRATED)
+    result = score(CASES, "test", out, out / "runs", log=lambda m: None, name_only=name_only)
     return {r["case"]: r for r in result["cases"]}
 
 
@@ -56,8 +58,9 @@ def test_discovery_names_the_hidden_effect(scored, case):
         assert r["warning"] is None and r["theta"] is None
         return
     assert r["theta"] * r["true_theta"] > 0, r          # the right direction
+    assert r["calibrated"] == (case in CALIBRATED), r
 
 
-@pytest.mark.parametrize("case", [c.name for c in CASES if not c.name.startswith("null")])
+@pytest.mark.parametrize("case", CALIBRATED)
 def test_calibration_meets_its_tolerance_and_closes_the_gap(scored, case):
     assert _calibrated(scored[case]), scored[case]
