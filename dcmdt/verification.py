@@ -171,7 +171,7 @@ def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings:
     lines += lammps_input.pair_section(p)
     lines += [f"neighbor {0.25 * nm.h_m:.6e} bin", "neigh_modify exclude type 4 4",
               f"group fluid type {fluid_types}", f"timestep {nm.dt_s:.10g}",
-              "fix integrate fluid sph", f"fix push fluid addforce v_fx 0.0 0.0",
+              "fix integrate fluid sph", "fix push fluid addforce v_fx 0.0 0.0",
               "thermo_style custom step", f"thermo {out_every * 20}"]
     lines.insert(lines.index("fix integrate fluid sph"), f"variable fx atom mass*{accel:.10g}")
     # start from the Poiseuille profile of the wall's viscosity: the transient that remains is
@@ -183,7 +183,7 @@ def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings:
     lines.insert(lines.index("fix integrate fluid sph"), "velocity fluid set v_u0 0.0 0.0")
     lines += [f"run {steps_relax}",
               f"dump prof fluid custom {out_every} profile.dump id type x y z vx",
-              f"dump_modify prof sort id", f"run {steps_avg}"]
+              "dump_modify prof sort id", f"run {steps_avg}"]
     with tempfile.TemporaryDirectory(dir=workdir) as tmp:
         (Path(tmp) / "pipe.data").write_text("\n".join(data) + "\n")
         (Path(tmp) / "in.pipe").write_text("\n".join(lines) + "\n")

@@ -1,7 +1,6 @@
 """Geometry counts against the paper, and the PPW schedule against its definition."""
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest
