@@ -9,6 +9,7 @@ import functools
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import threading
@@ -102,19 +103,17 @@ def follow(cmd: list[str], cwd: Path, parse, on_row, on_marker=None,
     SLURM sends at a job's time limit) stops LAMMPS and raises KeyboardInterrupt, so that the
     caller records the run as interrupted, to be resumed.
     """
-    import signal
-
     def _terminate(signum, frame):
         raise KeyboardInterrupt(f"signal {signum}")
 
     restore = None
     if threading.current_thread() is threading.main_thread():
         restore = signal.signal(signal.SIGTERM, _terminate)
-    proc = subprocess.Popen(cmd, cwd=cwd, env=environment(), stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, bufsize=1,
-                            start_new_session=True)
-    failure, done, tail = None, False, []
+    proc, failure, done, tail = None, None, False, []
     try:
+        proc = subprocess.Popen(cmd, cwd=cwd, env=environment(), stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, text=True, bufsize=1,
+                                start_new_session=True)
         for line in proc.stdout:
             tail = (tail + [line.rstrip()])[-tail_lines:]
             if line.startswith("DCMDT_DONE"):
@@ -131,8 +130,9 @@ def follow(cmd: list[str], cwd: Path, parse, on_row, on_marker=None,
                     break
         proc.wait()
     except KeyboardInterrupt:
-        os.killpg(proc.pid, signal.SIGTERM)
-        proc.wait()
+        if proc is not None:
+            os.killpg(proc.pid, signal.SIGTERM)
+            proc.wait()
         raise
     finally:
         if restore is not None:

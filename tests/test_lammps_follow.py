@@ -58,7 +58,7 @@ def test_a_finished_input_returns_every_row_and_marker(tmp_path):
 def test_an_error_is_named(tmp_path):
     failure = _follow(tmp_path, INPUT.format(every=100, steps=100) + "no_such_command 1\n",
                       lambda r: None)
-    # DCMDT_DONE came before the error, but LAMMPS's exit decides
+    # DCMDT_DONE came before the error: the ERROR line is the failure all the same
     assert failure is not None and "ERROR" in failure and "no_such_command" in failure
 
 
