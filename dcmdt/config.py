@@ -326,6 +326,11 @@ def _time_step(spacing: float, h: float, c0: float, nu: float, cfl: float,
     return output_interval / (refreshes * math.ceil(n / refreshes))
 
 
+# adaptive_tone with a wave: the stiffer equation of state a full, closed lumen needs (measured:
+# c0 = 5 m/s crosses the density bound on both waves; 10 m/s completes the fast one)
+ADAPTIVE_TONE_MIN_C0_M_S = 10.0
+
+
 def resolve(cfg: Mapping) -> SimulationParams:
     """Map a validated config to the engine's typed, fully derived parameters, with the model
     extensions of `effects` applied (all off: exactly the baseline's parameters)."""
@@ -426,4 +431,13 @@ def resolve(cfg: Mapping) -> SimulationParams:
                                                "checkpoint_interval_s", "thermo_interval_s",
                                                "leak_tolerance_particles", "seed",
                                                "initial_jitter_over_spacing")})
+    if eff.adaptive_tone and duration > start and numerics.c0_m_s < ADAPTIVE_TONE_MIN_C0_M_S:
+        raise ConfigError(
+            f"config key 'numerics.{numerics.name}.c0_m_s' has value {numerics.c0_m_s!r} with "
+            f"effects.adaptive_tone and a wave that starts at {start:g} s of a {duration:g} s run: "
+            "the adapted lumen is full and closed at the flexure, so a contraction compresses "
+            "its content (at 5 m/s the density bound is crossed on both waves, docs/extensions.md); "
+            f"allowed: c0_m_s >= {ADAPTIVE_TONE_MIN_C0_M_S:g} (e.g. --set "
+            f"numerics.{numerics.name}.c0_m_s={ADAPTIVE_TONE_MIN_C0_M_S:g}), or a run that ends "
+            "before the wave (--duration <= motility.start_s)")
     return SimulationParams(geometry, fluid, membrane, motility, numerics, run, eff)

@@ -229,10 +229,11 @@ def lattice_capacity(g: GeometryParams, spacing: float, cutoff_over_ring_spacing
 
 def adaptive_lumen_radius(g: GeometryParams, spacing: float, fluid_volume_ml: float,
                           cutoff_over_ring_spacing: float) -> GeometryParams:
-    """`adaptive_tone`: the neutral lumen shrunk to the content volume: the smallest radius
-    (0.1 mm steps) whose fluid lattice holds the content. Meant to leave no air gap; the
-    settled SPH fluid compacts and still leaves one (docs/extensions.md). The weir keeps its absolute height (capped just below the new lumen top), so
-    the hepatic flexure still spills what the wave lifts above it."""
+    """`adaptive_tone`'s starting lumen: the smallest radius (0.1 mm steps) whose fluid lattice
+    holds the content. The settled SPH fluid compacts and leaves a gap in it; the tone
+    controller of the settling phase (dcmdt.lammps_input) then contracts the lumen onto the
+    content (docs/extensions.md). The weir keeps its absolute height (capped just below this
+    lumen's top)."""
     import dataclasses
     target = int(round(fluid_volume_ml * 1e-6 / spacing ** 3))
     offset = max(cutoff_over_ring_spacing * g.ring_spacing_m - 0.5 * spacing, 0.0)

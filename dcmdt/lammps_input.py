@@ -29,6 +29,9 @@ from .motility import Schedule, lammps_variables
 
 MOBILE_TYPES = (geo.DRIVEN, geo.PASSIVE)
 SETTLE_STAGES = 3
+# adaptive_tone's controller (settling stages 1 and 2): runs per stage, fraction of the gap
+# closed per run, largest contraction per run (spacings), largest tone (fraction of R)
+TONE_ITERATIONS, TONE_GAIN, TONE_STEP_OVER_SPACING, TONE_MAX = 20, 0.3, 0.05, 0.5
 
 
 @dataclass(frozen=True)
@@ -166,11 +169,83 @@ def pair_section(p: SimulationParams) -> list[str]:
     return out
 
 
+def adaptive_tone_on(p: SimulationParams) -> bool:
+    return p.effects is not None and p.effects.adaptive_tone
+
+
+def _id_ranges(ids: np.ndarray) -> str:
+    """LAMMPS atom-ID ranges ("1:3 7 9:12") of sorted 1-based IDs."""
+    out, lo = [], None
+    for a, b in zip(ids, list(ids[1:]) + [None]):
+        lo = a if lo is None else lo
+        if b != a + 1:
+            out.append(f"{lo}" if lo == a else f"{lo}:{a}")
+            lo = None
+    return " ".join(out)
+
+
+def _tone_lines(p: SimulationParams, particles: geo.Particles, R: float, R_p: float) -> list[str]:
+    """`adaptive_tone` set-up: the fixed rows as a group (they are rigid: moved by `set`), one
+    region per segment (the content's top is taken per segment), and the tone's uniform inward
+    force on the tethered membrane, -K tone R r_hat, which moves the neutral lumen to R (1 - tone)
+    as the segment drive moves it to R (1 - occ)."""
+    g, K = p.geometry, p.membrane.drive_stiffness_n_m
+    rows = np.flatnonzero(particles.membrane_mask & (particles.atom_type == geo.RIGID)) + 1
+    L = [f"group tone_rows id {_id_ranges(rows)}"]
+    for k in range(1, g.segments + 1):
+        x = g.segment_centre_x_m(k)
+        L.append(f"region tone_seg{k} block {x - g.segment_length_m / 2:.7g} "
+                 f"{x + g.segment_length_m / 2:.7g} INF INF INF INF units box")
+    # the lowest of the segments' tops (LAMMPS formulas have no two-argument min)
+    L += [f"variable tone_top{k} equal bound(fluid,zmax,tone_seg{k})"
+          for k in range(1, g.segments + 1)]
+    for k in range(g.segments - 1, 0, -1):
+        a, b = f"v_tone_top{k}", f"v_tone_low{k + 1}" if k + 1 < g.segments else f"v_tone_top{k + 1}"
+        L.append(f"variable tone_low{k} equal ternary({a}<{b},{a},{b})")
+    L += ["variable tone_top equal v_tone_low1",
+          f"variable ftone atom -{K * R:.6g}*v_tone/v_rad",
+          "variable fy_tone atom v_ftone*y", "variable fz_tone atom v_ftone*z",
+          "fix tone mobile addforce 0.0 v_fy_tone v_fz_tone"]
+    return L
+
+
+def _tone_adaptation(p: SimulationParams, steps: int, R: float, R_p: float) -> list[str]:
+    """One settling chunk of `adaptive_tone`: the chunk's steps in TONE_ITERATIONS runs; after
+    each the lumen contracts by a fraction of the gap between its top (R (1 - tone) - s/2 for
+    the top fluid centre, the soft wall's force-free distance) and the content's top in the
+    segment where it is lowest, and relaxes by that fraction of the overlap where the content
+    is pressed above it: a proportional tone controller, at most TONE_STEP_OVER_SPACING
+    spacings per run, tone in [0, TONE_MAX]. Unrolled (no LAMMPS loop): the rheology driver
+    feeds the input line by line."""
+    s = p.numerics.fluid_spacing_m
+    n = TONE_ITERATIONS
+    sizes = [steps // n + (1 if i < steps % n else 0) for i in range(n)]
+    step_max = TONE_STEP_OVER_SPACING * s / R
+    L = []
+    for k in sizes:
+        L += [f"run {k} post no",
+              "variable tone_old equal $(v_tone)",
+              f"variable tone_gap equal {R:.7g}*(1-v_tone)-{s / 2:.7g}-v_tone_top",
+              f"variable tone_d equal {TONE_GAIN}*v_tone_gap/{R:.7g}",
+              f"variable tone_d2 equal ternary(abs(v_tone_d)>{step_max:.6g},"
+              f"{step_max:.6g}*(2*(v_tone_d>0)-1),v_tone_d)",
+              "variable tone_n equal v_tone+v_tone_d2",
+              f"variable tone equal $(ternary(v_tone_n>{TONE_MAX},{TONE_MAX},"
+              "ternary(v_tone_n<0,0,v_tone_n)))",
+              f"variable tone_f equal ({R_p:.7g}-v_tone*{R:.7g})/({R_p:.7g}-v_tone_old*{R:.7g})",
+              "variable tone_y atom y*v_tone_f", "variable tone_z atom z*v_tone_f",
+              "set group tone_rows y v_tone_y z v_tone_z"]
+    return L
+
+
 def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedule,
-                 plan: Plan, start: str, first_chunk: int, ranks: int = 1) -> str:
+                 plan: Plan, start: str, first_chunk: int, ranks: int = 1,
+                 tone: float = 0.0) -> str:
     """The LAMMPS input for `ranks` MPI ranks: set-up from `start` (data or restart file),
-    then chunks from `first_chunk` on, each ending with a checkpoint."""
+    then chunks from `first_chunk` on, each ending with a checkpoint. `tone`: the
+    `adaptive_tone` contraction reached before `first_chunk` (recorded by the runner)."""
     g, n, m = p.geometry, p.numerics, p.membrane
+    adaptive = adaptive_tone_on(p)
     R, R_p, rc = g.lumen_radius_m, particles.membrane_radius_m, n.wall_cutoff_m
     x_end = g.model_length_m
     L = []
@@ -217,10 +292,13 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
         L += ["balance 1.0 shift x 20 1.02 weight group 2 fluid 1.0 rigid 0.05",
               "fix rebalance all balance 2000 1.05 shift x 20 1.02 weight group 2 fluid 1.0 "
               "rigid 0.05"]
-    L += ["variable t equal step*dt",
-          "variable rad atom sqrt(y*y+z*z)+1.0e-12",
-          f"variable inward atom ({R_p:.7g}-v_rad)/{R:.7g}",
-          "variable speed atom sqrt(vx*vx+vy*vy+vz*vz)"]
+    L += ["variable t equal step*dt", "variable rad atom sqrt(y*y+z*z)+1.0e-12"]
+    if adaptive:   # occlusion against the adapted neutral lumen R (1 - tone)
+        L += [f"variable tone equal {tone!r}",
+              f"variable inward atom ({R_p:.7g}-v_tone*{R:.7g}-v_rad)/({R:.7g}*(1-v_tone))"]
+    else:
+        L.append(f"variable inward atom ({R_p:.7g}-v_rad)/{R:.7g}")
+    L.append("variable speed atom sqrt(vx*vx+vy*vy+vz*vz)")
     occ_lines, occ_names = lammps_variables(schedule)
     L += occ_lines
     # Segment force controller (SPEC 1.3). Every membrane particle is tethered to its neutral
@@ -232,7 +310,8 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
     # the segment of a driven particle is its molecule ID
     target = "+".join(f"(mol=={k})*v_{occ_names[k]}" for k in range(1, g.segments + 1))
     L += [f"variable occ_atom atom {target}",
-          f"variable fdrive atom -{K * R:.6g}*v_occ_atom/v_rad",
+          f"variable fdrive atom -{K * R:.6g}*v_occ_atom/v_rad" if not adaptive else
+          f"variable fdrive atom -{K * R:.6g}*(1-v_tone)*v_occ_atom/v_rad",
           "variable fy_drive atom v_fdrive*y", "variable fz_drive atom v_fdrive*z",
           "group driven type 2",
           # the schedule changes over seconds: refresh the per-atom drive every ~10 ms
@@ -244,6 +323,8 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
           "fix integrate_fluid fluid sph", "fix integrate_membrane mobile nve",
           f"fix gravity fluid gravity {p.fluid.gravity_m_s2} vector "
           + " ".join(f"{c:.9g}" for c in p.fluid.gravity_direction)]
+    if adaptive:
+        L += _tone_lines(p, particles, R, R_p)
     # Health: density extremes, fastest particle, fluid outside lumen and tank, occlusions.
     leak_r_compartment = R_p + abs(p.motility.relaxation_occlusion) * R + rc
     L += ["compute rho fluid sph/rho/atom",
@@ -273,9 +354,14 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
               f"dump_modify fluid delay {prev + 1} sort id",
               f"dump ovito all custom/gz {plan.ovito_every} ovito/all_c{c:04d}.lammpstrj.gz "
               "id type x y z vx vy vz c_rho",
-              f"dump_modify ovito delay {prev + 1} sort id",
-              f"run {end - prev} post no",
-              "undump fluid", "undump ovito"]
+              f"dump_modify ovito delay {prev + 1} sort id"]
+        if adaptive and settling and c < SETTLE_STAGES - 1:
+            L += _tone_adaptation(p, end - prev, R, R_p)
+        else:
+            L.append(f"run {end - prev} post no")
+        L += ["undump fluid", "undump ovito"]
+        if adaptive:
+            L.append('print "DCMDT_TONE $(v_tone:%.17g)"')
         if settling:
             L.append("unfix settle")
         L += [f"write_restart checkpoints/ckpt_{end:09d}.restart",

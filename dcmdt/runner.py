@@ -112,9 +112,10 @@ class RunDirectory:
         f = self.path / "checkpoints" / "checkpoints.json"
         return json.loads(f.read_text()) if f.exists() else []
 
-    def add_checkpoint(self, chunk: int, step: int, file: str) -> None:
+    def add_checkpoint(self, chunk: int, step: int, file: str, tone: float | None = None) -> None:
         entries = [c for c in self.checkpoints() if c["chunk"] < chunk]
-        entries.append({"chunk": chunk, "step": step, "file": file})
+        entries.append({"chunk": chunk, "step": step, "file": file}
+                       | ({"tone": tone} if tone is not None else {}))
         write_json(self.path / "checkpoints" / "checkpoints.json", entries)
         # keep the two newest restart files
         for old in entries[:-2]:
@@ -212,7 +213,9 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
     if ckpts:
         last = ckpts[-1]
         start, first_chunk, first_step = last["file"], last["chunk"] + 1, last["step"]
+        tone = last.get("tone", 0.0)
     else:
+        tone = 0.0
         lammps_input.write_data(out / "system.data", particles, p)
         start, first_chunk, first_step = "system.data", 0, 0
     # Drop what an interrupted chunk may have left: its frames and thermo rows are incomplete.
@@ -224,7 +227,7 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
     write_json(out / "config.json", {"config": cfg, "resolved": p.to_dict(),
                                       "geometry": particles.summary(p.geometry)})
     (out / "in.lmp").write_text(lammps_input.input_script(p, particles, schedule, plan, start,
-                                                          first_chunk, ranks))
+                                                          first_chunk, ranks, tone))
     status = {"status": "running", **prov, "ranks": ranks, "seed": p.run.seed,
               "profile": p.run.profile, "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
               "resumed_from_step": first_step if first_step else None,
@@ -254,11 +257,15 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
         writer.writerow([row[k] for k in THERMO_KEYS] + row["occlusion"])
     seen_steps = {int(r["step"]) for r in thermo_rows}
     last_step = first_step
+    adaptive = lammps_input.adaptive_tone_on(p)
 
     def on_marker(words: list[str]) -> None:
-        if words[0] == "DCMDT_CHECKPOINT":
+        nonlocal tone
+        if words[0] == "DCMDT_TONE":
+            tone = float(words[1])
+        elif words[0] == "DCMDT_CHECKPOINT":
             _, chunk, step, file = words
-            rd.add_checkpoint(int(chunk), int(step), file)
+            rd.add_checkpoint(int(chunk), int(step), file, tone if adaptive else None)
             thermo_f.flush()
 
     def on_row(row: dict) -> str | None:
@@ -297,6 +304,10 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
         wall_seconds_per_simulated_second=round(wall / max(steps_run * plan.dt_s, 1e-12), 2),
         parameters=p.to_dict(), geometry=particles.summary(p.geometry),
         finished=time.strftime("%Y-%m-%dT%H:%M:%S"))
+    if adaptive:   # the lumen the tone controller reached in settling (docs/extensions.md)
+        R = p.geometry.lumen_radius_m
+        status["adaptive_tone"] = {"initial_lumen_radius_m": R, "tone_occlusion": round(tone, 6),
+                                   "neutral_lumen_radius_m": round(R * (1 - tone), 6)}
     if failure:
         status.update(status="failed", failure=failure)
         write_json(rd.run_json, status)

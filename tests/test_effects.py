@@ -103,6 +103,17 @@ def test_negative_offset_beyond_the_wave_start_is_rejected():
         params("timing_offset_s=-1")
 
 
+def test_adaptive_tone_with_a_wave_needs_the_stiffer_fluid():
+    """A full lumen closed at the flexure: a contraction compresses the content, which at
+    c0 = 5 m/s crosses the density bound (measured, docs/extensions.md). Refused before a run,
+    naming the key and what is allowed; at rest, or at 10 m/s, accepted."""
+    with pytest.raises(ConfigError, match=r"numerics\.consistent\.c0_m_s.*allowed: c0_m_s >= 10"):
+        params("adaptive_tone=true")
+    assert _adaptive_at_rest().effects.adaptive_tone
+    o = _merge(effect_override("adaptive_tone=true"), {"numerics": {"consistent": {"c0_m_s": 10}}})
+    assert resolve(load_config("quick", o)).effects.adaptive_tone
+
+
 def test_occlusion_scale_and_irregularity_scale_the_contraction():
     p = params("occlusion_scale=0.8")
     sch = schedule_for(p.motility, p.geometry)
@@ -155,8 +166,15 @@ def test_stiffness_scale_scales_tether_and_bonds():
     assert stiff.membrane.drive_damping_kg_s == pytest.approx(2 * base.membrane.drive_damping_kg_s)
 
 
+def _adaptive_at_rest():
+    """adaptive_tone on a run that ends before the wave (a wave needs c0 >= 10 m/s)."""
+    o = _merge(effect_override("adaptive_tone=true"), {"motility": {"start_s": 10.0},
+                                                       "run": {"duration_s": 1.0}})
+    return resolve(load_config("quick", o))
+
+
 def test_adaptive_tone_shrinks_the_lumen_to_the_content():
-    p = params("adaptive_tone=true")
+    p = _adaptive_at_rest()
     g = p.geometry
     parts = geo.build(g, p.numerics, p.fluid.volume_ml)
     cutoff = load_config("quick")["numerics"]["wall"]["cutoff_over_ring_spacing"]

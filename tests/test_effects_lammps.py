@@ -143,21 +143,59 @@ def test_a_stiffer_membrane_sags_less(runs_dir):
     assert s_soft / s_stiff == pytest.approx(4.0, rel=0.35)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "not reached at quick resolution: the lumen is sized so that the fluid lattice is full "
-    "(R = 15.4 mm at fill 0.6), but the settled SPH fluid occupies less than N s^3 (summation "
-    "density compacts the free-surface layer; the soft wall keeps a gap): its top particle "
-    "settles at z = 1 mm, a 12 mm gap. docs/extensions.md. Strict: a fix must say so."))
-def test_adaptive_tone_leaves_no_air_gap(runs_dir):
+ADAPTIVE = ("--profile", "test", "--ranks", "1", *AT_REST, "--effect", "adaptive_tone=true")
+
+
+@pytest.fixture(scope="module")
+def adaptive_run(runs_dir):
     out = runs_dir / "fx_adaptive"
-    simulate(out, "--profile", "test", "--ranks", "2", *AT_REST, "--effect", "adaptive_tone=true")
+    return out, simulate(out, *ADAPTIVE)
+
+
+def test_adaptive_tone_leaves_no_air_gap(adaptive_run):
+    out, run = adaptive_run
     p = _params("adaptive_tone=true")
-    R, s = p.geometry.lumen_radius_m, p.numerics.fluid_spacing_m
+    R0, s = p.geometry.lumen_radius_m, p.numerics.fluid_spacing_m
+    tone = run["adaptive_tone"]
+    R = tone["neutral_lumen_radius_m"]
+    assert tone["initial_lumen_radius_m"] == R0
+    assert R == pytest.approx(R0 * (1 - tone["tone_occlusion"]), abs=1e-6)
+    # the lattice-sized start lumen leaves a gap (the settled fluid compacts: its top settles
+    # ~9 mm below the top there, docs/extensions.md): the tone must have closed part of it
+    # (measured: tone 0.248, 3.8 mm)
+    assert R0 - R > s / 2
     last = list(trajectory.frames(out, wave_only=False))[-1]
     for seg in range(1, 11):
         x = p.geometry.segment_centre_x_m(seg)
         near = np.abs(last.position_m[:, 0] - x) < p.geometry.segment_length_m / 2
         top = last.position_m[near, 2].max()
-        # the top fluid layer's centre within one spacing of the lumen's top (R - s/2)
+        # no air gap: the top fluid layer's centre within one spacing of the lumen's top
+        # (R - s/2, the soft wall's force-free distance) ...
         assert top >= R - 1.5 * s, seg
-    assert math.isclose(R, p.geometry.lumen_radius_m)
+        # ... and not squeezed into the wall beyond it
+        assert top <= R, seg
+    # the tone stops at the content: the fluid is not compressed beyond the engine's bound
+    assert run["density_deviation_p999"] <= 0.025
+    # occlusion is measured against the adapted lumen: at rest it stays near zero
+    wall = pd.read_csv(out / "wall_displacement.csv")
+    assert wall["occlusion"].abs().max() < 0.03
+
+
+def test_adaptive_tone_resumes_with_its_tone(adaptive_run, runs_dir):
+    """The tone the controller reached is state the restart files do not hold (a LAMMPS
+    variable): killed during the adaptation and resumed, the run must carry it on and, on one
+    rank, write exactly the frames of the uninterrupted run."""
+    import gzip
+    from .test_engine_lammps import _kill_after_checkpoint
+    ref, meta = adaptive_run
+    out = runs_dir / "fx_adaptive_resumed"
+    _kill_after_checkpoint(out, list(ADAPTIVE), 0)      # after the first settling stage
+    resumed = simulate(out, *ADAPTIVE, "--resume")
+    assert 0 < resumed["resumed_from_step"] < round(meta["parameters"]["numerics"]["settle_s"]
+                                                     / meta["parameters"]["numerics"]["dt_s"])
+    assert resumed["adaptive_tone"] == meta["adaptive_tone"]
+    names = sorted(p.name for p in (ref / "frames").glob("*.gz"))
+    assert names == sorted(p.name for p in (out / "frames").glob("*.gz")) and len(names) > 2
+    for name in names:
+        assert gzip.decompress((ref / "frames" / name).read_bytes()) == \
+            gzip.decompress((out / "frames" / name).read_bytes()), name
