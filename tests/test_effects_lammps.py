@@ -24,7 +24,7 @@ AT_REST = ("--set", "motility.start_s=10", "--duration", "0.75")
 
 
 def _params(*effects):
-    o: dict = {}
+    o: dict = {"motility": {"start_s": 10.0}, "run": {"duration_s": 0.75}}     # AT_REST
     for e in effects:
         o = _merge(o, effect_override(e))
     return resolve(load_config("test", o))
