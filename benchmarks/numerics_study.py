@@ -1,8 +1,9 @@
 """Numerics study: the paper's numerics at c0 = 0.1, 0.3, 1, 3 m/s (everything else as in the
 paper set: summation density, Monaghan alpha from nu = alpha h c0 / 10, dt = 5e-4 s), and the
 default (consistent) numerics, on one design point. Prints JSON: per case the peak antegrade
-and backflow slice-mean velocities at segments 2 and 6 (3-frame smoothing), the density
-deviation and the cost. It tells how far the paper's numerics are from converged.
+and backflow slice-mean velocities at segments 2 and 6 (interval-averaged, smoothed over 1 s),
+the peak bottom-wall shear rate there and its mean during the local contraction (the
+workflow's definitions, from the particles), the density deviation and the cost. It tells how far the paper's numerics are from converged.
 `--variant` adds consistent-numerics cases for the convergence check (doubling c0, halving dt);
 `--seeds` runs every case from several seeded perturbed starts (`run.seed`), so that a change
 of the numerics can be told from the run-to-run spread of the peaks.
@@ -27,8 +28,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from dcmdt.config import load_config, resolve  # noqa: E402
-from dcmdt.metrics import slice_velocity_peaks  # noqa: E402
+from dcmdt.metrics import slice_velocity_peaks, wall_shear_peaks  # noqa: E402
+from dcmdt.trajectory import run_params  # noqa: E402
 
 
 def main() -> None:
@@ -78,8 +79,9 @@ def main() -> None:
                            wall_seconds=meta.get("wall_seconds"),
                            failure=meta.get("failure"))
             if meta.get("status") == "complete":
-                p = resolve(load_config("quick", {"run": {"speed": args.speed}}))
+                p = run_params(out)
                 row.update(slice_velocity_peaks(out, p))
+                row.update(wall_shear_peaks(out, p))
             results.append(row)
             print(json.dumps(row), file=sys.stderr, flush=True)
     print(json.dumps({"benchmark": "numerics_study", "speed": args.speed, "fluid": args.fluid,

@@ -40,6 +40,22 @@ def slice_velocity_peaks(run_dir: str | Path, p: SimulationParams,
     return out
 
 
+def wall_shear_peaks(run_dir: str | Path, p: SimulationParams,
+                     segments: tuple[int, ...] = (2, 6)) -> dict:
+    """The validation workflow's two wall-shear figures of each segment, from the twin's
+    particles (`twin_metrics`, `contraction_summary`): the peak bottom-wall shear rate over
+    the run and its mean during the local contraction (1/s)."""
+    import pandas as pd
+    table = pd.DataFrame(twin_metrics(run_dir, segments), columns=COLUMNS)
+    out = {}
+    for row in contraction_summary(table, schedule_for(p.motility, p.geometry)):
+        seg = row["segment"]
+        out[f"segment_{seg}_peak_bottom_wall_shear_s"] = round(row["peak_bottom_wall_shear_rate_s"], 3)
+        out[f"segment_{seg}_contraction_mean_bottom_wall_shear_s"] = round(
+            row["mean_bottom_wall_shear_rate_contraction_s"], 3)
+    return out
+
+
 # --- Flow metrics of SPEC 3 on maps (scanner) and on particles (twin) -----------------------
 
 CONVENTIONS = ("central", "paper")
