@@ -359,7 +359,7 @@ def main(argv: list[str] | None = None) -> int:
             for item in args.effect:
                 overrides = _merge(overrides, effect_override(item))
             cfg = load_config(args.profile, overrides)
-            p = resolve(cfg)
+            p = resolve(cfg, for_run=False)
             summary = geo.build(p.geometry, p.numerics, p.fluid.volume_ml,
                                 gravity_direction=p.fluid.gravity_direction).summary(p.geometry)
             summary.update(profile=args.profile, fill=args.fill, effects=p.effects.active(),

@@ -331,9 +331,10 @@ def _time_step(spacing: float, h: float, c0: float, nu: float, cfl: float,
 ADAPTIVE_TONE_MIN_C0_M_S = 10.0
 
 
-def resolve(cfg: Mapping) -> SimulationParams:
+def resolve(cfg: Mapping, for_run: bool = True) -> SimulationParams:
     """Map a validated config to the engine's typed, fully derived parameters, with the model
-    extensions of `effects` applied (all off: exactly the baseline's parameters)."""
+    extensions of `effects` applied (all off: exactly the baseline's parameters).
+    `for_run=False` (`dcmdt geometry`) skips the checks that only a run needs."""
     from . import effects as fx       # effects needs nothing from here but ConfigError: late
     run_cfg = cfg["run"]
     geometry = geometry_params(cfg)
@@ -431,7 +432,8 @@ def resolve(cfg: Mapping) -> SimulationParams:
                                                "checkpoint_interval_s", "thermo_interval_s",
                                                "leak_tolerance_particles", "seed",
                                                "initial_jitter_over_spacing")})
-    if eff.adaptive_tone and duration > start and numerics.c0_m_s < ADAPTIVE_TONE_MIN_C0_M_S:
+    if (for_run and eff.adaptive_tone and duration > start
+            and numerics.c0_m_s < ADAPTIVE_TONE_MIN_C0_M_S):
         raise ConfigError(
             f"config key 'numerics.{numerics.name}.c0_m_s' has value {numerics.c0_m_s!r} with "
             f"effects.adaptive_tone and a wave that starts at {start:g} s of a {duration:g} s run: "

@@ -110,6 +110,9 @@ def test_adaptive_tone_with_a_wave_needs_the_stiffer_fluid():
     with pytest.raises(ConfigError, match=r"numerics\.consistent\.c0_m_s.*allowed: c0_m_s >= 10"):
         params("adaptive_tone=true")
     assert _adaptive_at_rest().effects.adaptive_tone
+    # `dcmdt geometry` has no wave: its parameters skip the run's checks
+    assert resolve(load_config("quick", effect_override("adaptive_tone=true")),
+                   for_run=False).effects.adaptive_tone
     o = _merge(effect_override("adaptive_tone=true"), {"numerics": {"consistent": {"c0_m_s": 10}}})
     assert resolve(load_config("quick", o)).effects.adaptive_tone
 
