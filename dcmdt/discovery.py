@@ -161,12 +161,52 @@ def observe_measured(ds: measured.MeasuredDataSet, n: int) -> Observed:
     return Observed(_observables(vel, roi, ds.voxel_m, ds.dynamic_times_s[:n]), vel, roi)
 
 
+def _observation_key(run_dir: Path, protocol: observation.Protocol) -> str:
+    """What a twin observation depends on: the protocol, the run (its config hash and finish
+    time: a rerun changes it) and the code that observes (scanner, metrics, observables)."""
+    import hashlib
+    import inspect
+    import json
+    meta = json.loads((Path(run_dir) / "run.json").read_text())
+    h = hashlib.sha256(json.dumps(protocol.to_dict(), sort_keys=True).encode())
+    h.update(f"{meta.get('config_hash')}|{meta.get('finished')}".encode())
+    for src in (observation, metrics):
+        h.update(Path(src.__file__).read_bytes())
+    h.update(inspect.getsource(_observables).encode())
+    return h.hexdigest()[:20]
+
+
 def observe_twin(run_dir: Path, protocol: observation.Protocol) -> Observed:
-    images = observation.observe_run(run_dir, protocol)
-    vel = {s: np.where(im["roi"], im["velocity_cm_s"].astype(float), np.nan)
-           for s, im in images.items()}
-    roi = {s: im["roi"] for s, im in images.items()}
-    return Observed(_observables(vel, roi, protocol.voxel_m, protocol.dynamic_times_s()), vel, roi)
+    """The twin seen through `protocol`. Cached beside the run (`observed/KEY.npz`, written
+    whole or not at all): the shared runs of a condition serve every data set of it, and
+    observing one costs seconds (measured: 2.6 s at the test profile, 22 s for the nine of a
+    discovery)."""
+    key = _observation_key(run_dir, protocol)
+    cache = Path(run_dir) / "observed" / f"{key}.npz"
+    with _lock_for(cache):
+        if cache.exists():
+            with np.load(cache) as z:
+                segs = [int(x) for x in z["segments"]]
+                return Observed({k: z[f"value_{k}"] for k in OBSERVABLES},
+                                {s: z[f"velocity_{s}"] for s in segs},
+                                {s: z[f"roi_{s}"] for s in segs})
+        images = observation.observe_run(run_dir, protocol)
+        vel = {s: np.where(im["roi"], im["velocity_cm_s"].astype(float), np.nan)
+               for s, im in images.items()}
+        roi = {s: im["roi"] for s, im in images.items()}
+        obs = Observed(_observables(vel, roi, protocol.voxel_m, protocol.dynamic_times_s()),
+                       vel, roi)
+        try:
+            cache.parent.mkdir(exist_ok=True)
+            tmp = cache.with_suffix(f".{os.getpid()}.tmp.npz")
+            np.savez(tmp, segments=np.array(sorted(vel)),
+                     **{f"value_{k}": v for k, v in obs.values.items()},
+                     **{f"velocity_{s}": v for s, v in vel.items()},
+                     **{f"roi_{s}": r for s, r in roi.items()})
+            os.replace(tmp, cache)
+        except OSError:                 # a read-only run directory: observe again next time
+            pass
+        return obs
 
 
 _LOCKS: dict[str, threading.Lock] = {}

@@ -37,8 +37,13 @@ TOLERANCE = {"rheology": 0.12, "timing_offset_s": 0.25, "occlusion_scale": 0.06,
 
 
 @pytest.fixture(scope="module")
-def scored(tmp_path_factory):
-    out = tmp_path_factory.mktemp("discovery")
+def discovery_dir(tmp_path_factory):
+    return tmp_path_factory.mktemp("discovery")
+
+
+@pytest.fixture(scope="module")
+def scored(discovery_dir):
+    out = discovery_dir
     name_only = frozenset(c.name for c in CASES if c.name not in CALIBRATED)
     result = score(CASES, "test", out, out / "runs", log=lambda m: None, name_only=name_only)
     return {r["case"]: r for r in result["cases"]}
@@ -64,3 +69,32 @@ def test_discovery_names_the_hidden_effect(scored, case):
 @pytest.mark.parametrize("case", CALIBRATED)
 def test_calibration_meets_its_tolerance_and_closes_the_gap(scored, case):
     assert _calibrated(scored[case]), scored[case]
+
+
+def test_twin_observations_are_cached_exactly(scored, discovery_dir, tmp_path):
+    """The eleven data sets share one protocol: each shared run is observed once and read back
+    from `observed/` bit for bit; a rerun of the run (another finish time) is observed anew."""
+    import json
+    import shutil
+
+    import numpy as np
+
+    from dcmdt import discovery
+    base = discovery_dir / "runs" / "fast_LOVIS_fill0.6" / "baseline"
+    files = sorted((base / "observed").iterdir())
+    assert len(files) == 1 and files[0].suffix == ".npz", files      # no partial file left
+    ds = discovery.load_data_sets(CASES[0])[0]
+    protocol = discovery.twin_protocol(ds, len(ds.dynamic_times_s))
+    fresh_dir = tmp_path / "baseline"
+    shutil.copytree(base, fresh_dir, ignore=shutil.ignore_patterns("observed"))
+    fresh, cached = discovery.observe_twin(fresh_dir, protocol), discovery.observe_twin(base, protocol)
+    for k in fresh.values:
+        assert np.array_equal(fresh.values[k], cached.values[k], equal_nan=True), k
+    for seg in fresh.velocity:
+        assert np.array_equal(fresh.velocity[seg], cached.velocity[seg], equal_nan=True)
+        assert np.array_equal(fresh.roi[seg], cached.roi[seg])
+    meta = json.loads((fresh_dir / "run.json").read_text())
+    key = discovery._observation_key(fresh_dir, protocol)
+    meta["finished"] = "rerun"
+    (fresh_dir / "run.json").write_text(json.dumps(meta))
+    assert discovery._observation_key(fresh_dir, protocol) != key
