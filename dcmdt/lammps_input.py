@@ -7,7 +7,8 @@ Model in LAMMPS terms:
   `spring/self` (K = k) to the neutral position, damping `fix viscous`, and on driven particles
   the radial force -K occ(t) R r_hat that moves the tether's equilibrium to R_p - occ(t) R:
   the segment's force controller (SPEC 1.3).
-- rigid wall (type 4): fixed rows, caps, weir, drain tank; never integrated.
+- rigid wall (type 4): fixed rows, caps, weir, drain tank; never integrated (with
+  `adaptive_tone` the fixed rows are moved, by `set`, with the tone controller's lumen).
 - wall-fluid: `soft` repulsion (SPEC 1.5) plus `dpd/ext/tstat` at T = 0, a pairwise drag on the
   relative velocity along and across the pair axis (no random force): the no-slip coupling.
 
@@ -184,7 +185,7 @@ def _id_ranges(ids: np.ndarray) -> str:
     return " ".join(out)
 
 
-def _tone_lines(p: SimulationParams, particles: geo.Particles, R: float, R_p: float) -> list[str]:
+def _tone_lines(p: SimulationParams, particles: geo.Particles, R: float) -> list[str]:
     """`adaptive_tone` set-up: the fixed rows as a group (they are rigid: moved by `set`), one
     region per segment (the content's top is taken per segment), and the tone's uniform inward
     force on the tethered membrane, -K tone R r_hat, which moves the neutral lumen to R (1 - tone)
@@ -324,7 +325,7 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
           f"fix gravity fluid gravity {p.fluid.gravity_m_s2} vector "
           + " ".join(f"{c:.9g}" for c in p.fluid.gravity_direction)]
     if adaptive:
-        L += _tone_lines(p, particles, R, R_p)
+        L += _tone_lines(p, particles, R)
     # Health: density extremes, fastest particle, fluid outside lumen and tank, occlusions.
     leak_r_compartment = R_p + abs(p.motility.relaxation_occlusion) * R + rc
     L += ["compute rho fluid sph/rho/atom",
