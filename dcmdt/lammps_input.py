@@ -185,12 +185,17 @@ def _id_ranges(ids: np.ndarray) -> str:
     return " ".join(out)
 
 
-def _tone_lines(p: SimulationParams, particles: geo.Particles, R: float) -> list[str]:
+def _tone_lines(p: SimulationParams, particles: geo.Particles, R: float, R_p: float) -> list[str]:
     """`adaptive_tone` set-up: the fixed rows as a group (they are rigid: moved by `set`), one
-    region per segment (the content's top is taken per segment), and the tone's uniform inward
+    region per segment (the content's top is taken per segment), the tone's uniform inward
     force on the tethered membrane, -K tone R r_hat, which moves the neutral lumen to R (1 - tone)
-    as the segment drive moves it to R (1 - occ)."""
-    g, K = p.geometry, p.membrane.drive_stiffness_n_m
+    as the segment drive moves it to R (1 - occ), and the controller's formulas (evaluated
+    where `_tone_adaptation` refers to them). After each run the tone moves by TONE_GAIN x the
+    gap between the lumen's top (R (1 - tone) - s/2 for the top fluid centre, the soft wall's
+    force-free distance) and the content's top in the segment where it is lowest: contracting
+    while there is a gap, relaxing where the content is pressed above it; at most
+    TONE_STEP_OVER_SPACING spacings per run, tone in [0, TONE_MAX]."""
+    g, K, s = p.geometry, p.membrane.drive_stiffness_n_m, p.numerics.fluid_spacing_m
     rows = np.flatnonzero(particles.membrane_mask & (particles.atom_type == geo.RIGID)) + 1
     L = [f"group tone_rows id {_id_ranges(rows)}"]
     for k in range(1, g.segments + 1):
@@ -203,38 +208,33 @@ def _tone_lines(p: SimulationParams, particles: geo.Particles, R: float) -> list
     for k in range(g.segments - 1, 0, -1):
         a, b = f"v_tone_top{k}", f"v_tone_low{k + 1}" if k + 1 < g.segments else f"v_tone_top{k + 1}"
         L.append(f"variable tone_low{k} equal ternary({a}<{b},{a},{b})")
+    step_max = TONE_STEP_OVER_SPACING * s / R
     L += ["variable tone_top equal v_tone_low1",
           f"variable ftone atom -{K * R:.6g}*v_tone/v_rad",
           "variable fy_tone atom v_ftone*y", "variable fz_tone atom v_ftone*z",
-          "fix tone mobile addforce 0.0 v_fy_tone v_fz_tone"]
+          "fix tone mobile addforce 0.0 v_fy_tone v_fz_tone",
+          f"variable tone_gap equal {R:.7g}*(1-v_tone)-{s / 2:.7g}-v_tone_top",
+          f"variable tone_d equal {TONE_GAIN}*v_tone_gap/{R:.7g}",
+          f"variable tone_d2 equal ternary(abs(v_tone_d)>{step_max:.6g},"
+          f"{step_max:.6g}*(2*(v_tone_d>0)-1),v_tone_d)",
+          "variable tone_n equal v_tone+v_tone_d2",
+          # the rigid rows follow the lumen: scaled from the last tone's radius to the new one
+          f"variable tone_f equal ({R_p:.7g}-v_tone*{R:.7g})/({R_p:.7g}-v_tone_old*{R:.7g})",
+          "variable tone_y atom y*v_tone_f", "variable tone_z atom z*v_tone_f"]
     return L
 
 
-def _tone_adaptation(p: SimulationParams, steps: int, R: float, R_p: float) -> list[str]:
-    """One settling chunk of `adaptive_tone`: the chunk's steps in TONE_ITERATIONS runs; after
-    each the lumen contracts by a fraction of the gap between its top (R (1 - tone) - s/2 for
-    the top fluid centre, the soft wall's force-free distance) and the content's top in the
-    segment where it is lowest, and relaxes by that fraction of the overlap where the content
-    is pressed above it: a proportional tone controller, at most TONE_STEP_OVER_SPACING
-    spacings per run, tone in [0, TONE_MAX]. Unrolled (no LAMMPS loop): the rheology driver
-    feeds the input line by line."""
-    s = p.numerics.fluid_spacing_m
+def _tone_adaptation(steps: int) -> list[str]:
+    """One settling chunk of `adaptive_tone`: the chunk's steps in TONE_ITERATIONS runs, each
+    followed by the controller's update (`_tone_lines`) and the rows' move. Unrolled (no LAMMPS
+    loop): the rheology driver feeds the input line by line."""
     n = TONE_ITERATIONS
-    sizes = [steps // n + (1 if i < steps % n else 0) for i in range(n)]
-    step_max = TONE_STEP_OVER_SPACING * s / R
     L = []
-    for k in sizes:
+    for k in [steps // n + (1 if i < steps % n else 0) for i in range(n)]:
         L += [f"run {k} post no",
               "variable tone_old equal $(v_tone)",
-              f"variable tone_gap equal {R:.7g}*(1-v_tone)-{s / 2:.7g}-v_tone_top",
-              f"variable tone_d equal {TONE_GAIN}*v_tone_gap/{R:.7g}",
-              f"variable tone_d2 equal ternary(abs(v_tone_d)>{step_max:.6g},"
-              f"{step_max:.6g}*(2*(v_tone_d>0)-1),v_tone_d)",
-              "variable tone_n equal v_tone+v_tone_d2",
               f"variable tone equal $(ternary(v_tone_n>{TONE_MAX},{TONE_MAX},"
               "ternary(v_tone_n<0,0,v_tone_n)))",
-              f"variable tone_f equal ({R_p:.7g}-v_tone*{R:.7g})/({R_p:.7g}-v_tone_old*{R:.7g})",
-              "variable tone_y atom y*v_tone_f", "variable tone_z atom z*v_tone_f",
               "set group tone_rows y v_tone_y z v_tone_z"]
     return L
 
@@ -325,7 +325,7 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
           f"fix gravity fluid gravity {p.fluid.gravity_m_s2} vector "
           + " ".join(f"{c:.9g}" for c in p.fluid.gravity_direction)]
     if adaptive:
-        L += _tone_lines(p, particles, R)
+        L += _tone_lines(p, particles, R, R_p)
     # Health: density extremes, fastest particle, fluid outside lumen and tank, occlusions.
     leak_r_compartment = R_p + abs(p.motility.relaxation_occlusion) * R + rc
     L += ["compute rho fluid sph/rho/atom",
@@ -357,7 +357,7 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
               "id type x y z vx vy vz c_rho",
               f"dump_modify ovito delay {prev + 1} sort id"]
         if adaptive and settling and c < SETTLE_STAGES - 1:
-            L += _tone_adaptation(p, end - prev, R, R_p)
+            L += _tone_adaptation(end - prev)
         else:
             L.append(f"run {end - prev} post no")
         L += ["undump fluid", "undump ovito"]
