@@ -11,6 +11,11 @@ not counted. Medians over `--repeat` runs. Extrapolations:
     python benchmarks/engine.py                   # all cases (~10 min on 2 cores)
     python benchmarks/engine.py --cases quick     # quick resolution only
     python benchmarks/engine.py --cases rheology  # quick, 2 ranks: Newtonian vs power-law classes
+    python benchmarks/engine.py --cases knobs --repeat 3   # quick, 2 ranks: the cost knobs
+
+The knobs case measures the two cost settings of the default side by side (medians of
+interleaved repeats): the neighbour skin (`numerics.neighbor_skin_over_h`, 0.25 before, 0.1
+now) and the acoustic CFL number (`numerics.consistent.cfl`, 0.25 before, 0.3 now).
 
 The rheology case compares whole-run wall time (LAMMPS set-ups and the Python strain-rate
 update between the sub-runs included), measured side by side in one invocation.
@@ -83,12 +88,16 @@ def run_case(profile: str, numerics: str, ranks: int, wave_s: float, workdir: Pa
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--cases", choices=("all", "quick", "paper", "rheology"), default="all")
+    ap.add_argument("--cases", choices=("all", "quick", "paper", "rheology", "knobs"),
+                    default="all")
     ap.add_argument("--wave", type=float, default=1.0, help="simulated seconds of wave per case")
     ap.add_argument("--repeat", type=int, default=1)
     args = ap.parse_args()
     if args.cases == "rheology":
         rheology_cost(args)
+        return
+    if args.cases == "knobs":
+        knobs_cost(args)
         return
     profiles = ["quick", "paper"] if args.cases == "all" else [args.cases]
     results = []
@@ -118,6 +127,36 @@ def main() -> None:
                 by[("consistent", 1)]["ms_per_step"] / by[("consistent", 2)]["ms_per_step"], 2)
     print(json.dumps({"benchmark": "engine", "wave_s": args.wave, "cases": results,
                       "ratios": ratios}, indent=2))
+
+
+KNOBS = {"skin 0.25, CFL 0.25": ("numerics.neighbor_skin_over_h=0.25", "numerics.consistent.cfl=0.25"),
+         "skin 0.1, CFL 0.25": ("numerics.neighbor_skin_over_h=0.1", "numerics.consistent.cfl=0.25"),
+         "skin 0.1, CFL 0.3": ("numerics.neighbor_skin_over_h=0.1", "numerics.consistent.cfl=0.3")}
+
+
+def knobs_cost(args) -> None:
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(args.repeat):      # interleaved, so that the machine's drift hits all
+            for label, sets in KNOBS.items():
+                extra = tuple(a for s in sets for a in ("--set", s))
+                rows.append({"knobs": label, **run_case("quick", "consistent", 2, args.wave,
+                                                        Path(tmp), extra)})
+                print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
+    summary = {}
+    for label in KNOBS:
+        ok = [r for r in rows if r["knobs"] == label and r["status"] == "complete"]
+        if ok:
+            summary[label] = {k: statistics.median(r[k] for r in ok) for k in
+                              ("dt_s", "ms_per_step", "wall_s_per_simulated_s",
+                               "quick_60s_slow_wall_s")}
+    base = summary.get("skin 0.25, CFL 0.25")
+    if base:
+        for label, s in summary.items():
+            s["cost_per_simulated_s_over_before"] = round(
+                s["wall_s_per_simulated_s"] / base["wall_s_per_simulated_s"], 3)
+    print(json.dumps({"benchmark": "engine_knobs", "wave_s": args.wave, "repeat": args.repeat,
+                      "cases": rows, "median": summary}, indent=2))
 
 
 def rheology_cost(args) -> None:

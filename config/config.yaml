@@ -57,7 +57,7 @@ numerics:
     density: summation               # sph/rhosum every step (continuity is unstable here: docs/engine.md)
     viscosity: morris                # physical (laminar) viscosity
     h_over_spacing: 2.4              # kernel support / fluid spacing
-    cfl: 0.25                        # dt <= cfl * h / c0
+    cfl: 0.3                         # dt <= cfl * h / c0
     # Morris coefficient per fluid, calibrated so the effective viscosity (steady Kolmogorov
     # flow, dcmdt.verification) matches the fluid. Resolution-specific: set in the profiles;
     # null here = calibrate automatically (cached) before the run.
@@ -86,6 +86,9 @@ numerics:
   settle_s: 1.5                      # damped settling (3 stages, damping 1, 0.1, 0.01x) before the wave
   # dt divides the output interval into whole 10 ms drive refreshes (exact resume; docs/engine.md)
   drive_aligned_time_step: true
+  # neighbour-list skin / kernel support: cost only (lists are checked every step); 0.1 costs
+  # 0.87x of 0.25 per step at quick (docs/engine.md section 6)
+  neighbor_skin_over_h: 0.1
   settle_damping_kg_s_per_kg: 200.0  # fix viscous gamma / particle mass during settling
 
 # Model extensions (issue 3; docs/extensions.md): all off by default. Public names for

@@ -124,6 +124,7 @@ properties:
           friction_reach_over_spacing: {type: number, minimum: 0, maximum: 2}
       settle_s: {$ref: "#/definitions/nonneg"}
       drive_aligned_time_step: {type: boolean}
+      neighbor_skin_over_h: {type: number, exclusiveMinimum: 0, maximum: 1}
       settle_damping_kg_s_per_kg: {$ref: "#/definitions/nonneg"}
   effects:
     type: object

@@ -206,6 +206,7 @@ class NumericsParams:
     h_m: float                  # kernel support of pressure/viscosity (LAMMPS pair cutoff)
     h_density_m: float          # kernel support of sph/rhosum (summation density only)
     dt_s: float
+    drive_refresh_steps: int    # steps between refreshes of the segment drive (config._time_step)
     monaghan_alpha: float       # used when viscosity == monaghan
     morris_viscosity_pa_s: float  # Morris coefficient; calibrated so the *effective* viscosity
                                   # matches the fluid's (dcmdt.calibration)
@@ -220,6 +221,7 @@ class NumericsParams:
     core_k_n_m: float
     settle_s: float
     settle_damping_per_s: float
+    neighbor_skin_m: float      # neighbour-list skin (cost only: lists are checked every step)
     morris_effective_pa_s: float | None = None   # what the coefficient gives (measured)
 
 
@@ -308,22 +310,33 @@ def set_override(text: str) -> dict:
     return tree
 
 
-# The segment drive is refreshed about every DRIVE_REFRESH_S (dcmdt.lammps_input).
+# The segment drive is refreshed about every DRIVE_REFRESH_S, within DRIVE_REFRESH_SPREAD
+# (dcmdt.lammps_input): the schedule changes over seconds, so 7.5 or 12.5 ms serve as well.
 DRIVE_REFRESH_S = 0.01
+DRIVE_REFRESH_SPREAD = 0.25
 
 
 def _time_step(spacing: float, h: float, c0: float, nu: float, cfl: float,
-               output_interval: float, drive_aligned: bool = True) -> float:
-    """Largest dt within the acoustic CFL and viscous limits that divides the output interval
-    into a whole number of drive refreshes (each a whole number of steps). Every time the run
-    stops at (settling stages, checkpoints: multiples of the output interval) is then a refresh
-    step, so a run resumed from any checkpoint repeats the uninterrupted one bit for bit on one
-    MPI rank (measured: docs/engine.md; a misaligned checkpoint re-samples the drive at the
-    restart step and the chaotic particle noise amplifies the difference)."""
+               output_interval: float, drive_aligned: bool = True) -> tuple[float, int]:
+    """(dt, steps per drive refresh): the largest dt within the acoustic CFL and viscous limits
+    that divides the output interval into a whole number of drive refreshes (each a whole
+    number of steps). Every time the run stops at (settling stages, checkpoints: multiples of
+    the output interval) is then a refresh step, so a run resumed from any checkpoint repeats
+    the uninterrupted one bit for bit on one MPI rank (measured: docs/engine.md; a misaligned
+    checkpoint re-samples the drive at the restart step and the chaotic particle noise amplifies
+    the difference). Of the refresh counts within the spread the one needing the fewest steps
+    is taken (at quick, CFL 0.3: 434 steps per output interval in 31 refreshes of 14 steps,
+    where 25 refreshes would need 450), the one nearest DRIVE_REFRESH_S among equals."""
     dt_max = min(cfl * h / c0, 0.125 * h * h / nu)
-    refreshes = max(1, round(output_interval / DRIVE_REFRESH_S)) if drive_aligned else 1
-    n = math.ceil(output_interval / dt_max - 1e-9)
-    return output_interval / (refreshes * math.ceil(n / refreshes))
+    n_min = math.ceil(output_interval / dt_max - 1e-9)
+    if not drive_aligned:
+        dt = output_interval / n_min
+        return dt, max(1, round(DRIVE_REFRESH_S / dt))
+    nominal = output_interval / DRIVE_REFRESH_S
+    counts = range(max(1, math.ceil(nominal / (1 + DRIVE_REFRESH_SPREAD))),
+                   max(1, math.floor(nominal / (1 - DRIVE_REFRESH_SPREAD))) + 1)
+    n, _, r = min((r * math.ceil(n_min / r), abs(r - nominal), r) for r in counts)
+    return output_interval / n, n // r
 
 
 # adaptive_tone with a wave: the stiffer equation of state a full, closed lumen needs (measured:
@@ -385,10 +398,11 @@ def resolve(cfg: Mapping, for_run: bool = True) -> SimulationParams:
     nu = fluid.kinematic_viscosity_m2_s
     if "dt_s" in nset:
         dt = nset["dt_s"]
+        drive_every = max(1, round(DRIVE_REFRESH_S / dt))
     else:
-        dt = _time_step(spacing, h, nset["c0_m_s"], nu, nset.get("cfl", 0.1),
-                        run_cfg["output_interval_s"],
-                        cfg["numerics"].get("drive_aligned_time_step", True))
+        dt, drive_every = _time_step(spacing, h, nset["c0_m_s"], nu, nset.get("cfl", 0.1),
+                                     run_cfg["output_interval_s"],
+                                     cfg["numerics"].get("drive_aligned_time_step", True))
     # Monaghan's alpha for the target kinematic viscosity, nu = alpha h c0 / 10 (paper eq. 11).
     alpha = 10.0 * nu / (h * nset["c0_m_s"])
     wall = cfg["numerics"]["wall"]
@@ -412,7 +426,7 @@ def resolve(cfg: Mapping, for_run: bool = True) -> SimulationParams:
         name=run_cfg["numerics"], c0_m_s=nset["c0_m_s"], density=nset["density"],
         viscosity=nset["viscosity"], fluid_spacing_m=spacing, h_m=h,
         h_density_m=nset.get("h_density_over_spacing", nset["h_over_spacing"]) * spacing,
-        dt_s=dt, monaghan_alpha=alpha,
+        dt_s=dt, drive_refresh_steps=drive_every, monaghan_alpha=alpha,
         morris_viscosity_pa_s=(nset.get("morris_viscosity_pa_s") or {}).get(fname, fluid.viscosity_pa_s),
         morris_from_config=bool(nset.get("morris_viscosity_pa_s")),
         morris_effective_pa_s=(nset.get("morris_effective_pa_s") or {}).get(fname),
@@ -421,7 +435,8 @@ def resolve(cfg: Mapping, for_run: bool = True) -> SimulationParams:
         wall_friction_gamma_kg_s=gamma,
         wall_friction_cutoff_m=rc + wall["friction_reach_over_spacing"] * spacing,
         core_range_m=core_rc, core_k_n_m=core_k, settle_s=cfg["numerics"]["settle_s"],
-        settle_damping_per_s=cfg["numerics"]["settle_damping_kg_s_per_kg"])
+        settle_damping_per_s=cfg["numerics"]["settle_damping_kg_s_per_kg"],
+        neighbor_skin_m=cfg["numerics"]["neighbor_skin_over_h"] * h)
     duration = run_cfg["duration_s"]
     if duration == "auto":
         from .motility import schedule_for   # motility needs these dataclasses: import late

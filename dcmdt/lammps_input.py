@@ -25,7 +25,7 @@ import numpy as np
 
 from . import geometry as geo
 from . import rheology
-from .config import DRIVE_REFRESH_S, SimulationParams
+from .config import SimulationParams
 from .motility import Schedule, lammps_variables
 
 MOBILE_TYPES = (geo.DRIVEN, geo.PASSIVE)
@@ -53,7 +53,7 @@ def make_plan(p: SimulationParams) -> Plan:
     steps = lambda seconds: max(1, int(round(seconds / dt)))
     settle = int(round(p.numerics.settle_s / dt))
     total = settle + steps(p.run.duration_s)
-    drive = steps(DRIVE_REFRESH_S)
+    drive = p.numerics.drive_refresh_steps
     # Checkpoints fall on drive refresh steps (a resume re-samples the drive: bit-identical
     # only there; config._time_step makes the settling phase a whole number of refreshes).
     aligned = lambda step: max(drive, drive * round(step / drive))
@@ -109,6 +109,14 @@ def wall_sph_mass(particles: geo.Particles, p: SimulationParams) -> float:
     g = p.geometry
     area = 2 * math.pi * particles.membrane_radius_m / g.particles_per_ring * g.ring_spacing_m
     return p.fluid.rho0_kg_m3 * area * p.numerics.wall_cutoff_m
+
+
+def neighbor_line(n) -> str:
+    """The neighbour lists' skin (`numerics.neighbor_skin_over_h` of the support). The lists are
+    checked every step and rebuilt once a particle has moved half the skin, so the skin only
+    trades the pairs each pair style visits (all within support + skin: 1.95x those within the
+    support at 0.25 h, 1.33x at 0.1 h) against more frequent rebuilds (docs/engine.md, 6)."""
+    return f"neighbor {n.neighbor_skin_m:.6e} bin"
 
 
 def pair_section(p: SimulationParams) -> list[str]:
@@ -279,7 +287,7 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
           f"{particles.bond_length_m[geo.BOND_AXIAL]:.7g}",
           "special_bonds lj/coul 1.0 1.0 1.0"]
     L += pair_section(p)
-    L += [f"neighbor {0.25 * n.h_m:.6e} bin",
+    L += [neighbor_line(n),
           "neigh_modify every 1 delay 0 check yes exclude type 2 2 exclude type 2 3 "
           "exclude type 2 4 exclude type 3 3 exclude type 3 4 exclude type 4 4",
           "group fluid type " + " ".join(str(t) for t in fluid_types), "group passive type 3",

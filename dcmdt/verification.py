@@ -56,7 +56,7 @@ def kolmogorov_viscosity(p: SimulationParams, cells: int = 12, amplitude_m_s: fl
              "create_atoms 1 box", f"mass * {mass:.8g}",
              f"set group all sph/rho {p.fluid.rho0_kg_m3}", "comm_modify vel yes"]
     lines += lammps_input.pair_section(p)
-    lines += [f"neighbor {0.25 * p.numerics.h_m:.6e} bin",
+    lines += [lammps_input.neighbor_line(p.numerics),
               f"variable k equal {k:.10g}",
               f"variable fx atom mass*{force:.10g}*sin(v_k*z)",
               "fix drive all addforce v_fx 0.0 0.0",
@@ -169,7 +169,7 @@ def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings:
     if classes:
         lines.append("fix rheo_strain all property/atom d_Dxx d_Dyy d_Dzz d_Dxy d_Dxz d_Dyz")
     lines += lammps_input.pair_section(p)
-    lines += [f"neighbor {0.25 * nm.h_m:.6e} bin", "neigh_modify exclude type 4 4",
+    lines += [lammps_input.neighbor_line(nm), "neigh_modify exclude type 4 4",
               f"group fluid type {fluid_types}", f"timestep {nm.dt_s:.10g}",
               "fix integrate fluid sph", "fix push fluid addforce v_fx 0.0 0.0",
               "thermo_style custom step", f"thermo {out_every * 20}"]

@@ -76,11 +76,16 @@ def test_geometry_json():
 
 
 def test_time_step_resolves_output_interval():
-    p = resolve(load_config("quick"))
+    cfg = load_config("quick")
+    p = resolve(cfg)
     n = p.run.output_interval_s / p.numerics.dt_s
     assert abs(n - round(n)) < 1e-9
-    # acoustic CFL: dt <= cfl h / c0
-    assert p.numerics.dt_s <= 0.25 * p.numerics.h_m / p.numerics.c0_m_s * (1 + 1e-12)
+    # whole drive refreshes per output interval (exact resume), each 10 ms within 25 %
+    k = p.numerics.drive_refresh_steps
+    assert round(n) % k == 0 and 0.0075 <= k * p.numerics.dt_s <= 0.0125
+    # acoustic CFL: dt <= cfl h / c0, and no more than 5 % below it (the fewest steps)
+    limit = cfg["numerics"]["consistent"]["cfl"] * p.numerics.h_m / p.numerics.c0_m_s
+    assert 0.95 * limit <= p.numerics.dt_s <= limit * (1 + 1e-12)
 
 
 def test_snakemake_config_gets_its_types():
