@@ -10,7 +10,7 @@ of the numerics can be told from the run-to-run spread of the peaks.
 
     python benchmarks/numerics_study.py --speed fast            # quick profile, LOVIS, 0.6
     python benchmarks/numerics_study.py --speed fast --c0 "" \
-        --variant c0x2:numerics.consistent.c0_m_s=10 --variant dt_half:numerics.consistent.cfl=0.125 \
+        --variant c0x2:numerics.consistent.c0_m_s=10 --variant dt_half:numerics.consistent.cfl=0.15 \
         --seeds 1,2,3 --duration 24
 """
 from __future__ import annotations

@@ -325,7 +325,7 @@ def _time_step(spacing: float, h: float, c0: float, nu: float, cfl: float,
     the uninterrupted one bit for bit on one MPI rank (measured: docs/engine.md; a misaligned
     checkpoint re-samples the drive at the restart step and the chaotic particle noise amplifies
     the difference). Of the refresh counts within the spread the one needing the fewest steps
-    is taken (at quick, CFL 0.3: 434 steps per output interval in 31 refreshes of 14 steps,
+    is taken (at quick, CFL 0.3: 435 steps per output interval in 29 refreshes of 15 steps,
     where 25 refreshes would need 450), the one nearest DRIVE_REFRESH_S among equals."""
     dt_max = min(cfl * h / c0, 0.125 * h * h / nu)
     n_min = math.ceil(output_interval / dt_max - 1e-9)

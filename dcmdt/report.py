@@ -36,11 +36,12 @@ DEVIATIONS = [
      "LOVIS 33-63 mPa s (target 26) and HIVIS 95-100 mPa s (85): the fluids' contrast is 1.6-2.9 "
      "instead of 3.3, smallest at the bottom wall, which damps the fluid effect on wall shear "
      "(benchmarks/viscosity_pressure.py; docs/engine.md section 4)."),
-    ("Convergence in c0", "The default's wall shear is not converged in the speed of sound: "
-     "doubling c0 to 10 m/s raised the peak bottom-wall shear rates by 19-22 % and the segment-6 "
-     "antegrade peak by 27 % (3-seed ensembles, 2-4 standard errors; quick, fast wave, LOVIS, "
-     "fill 0.6), likely through the compression-dependent viscosity above; halving dt moved "
-     "every velocity peak by <= 5 % (benchmarks/numerics_study.py; docs/engine.md section 6c)."),
+    ("Convergence", "The default's wall shear is not shown converged to the issue's 5 %: in "
+     "two 3-seed ensemble studies (quick, fast wave, LOVIS, fill 0.6) doubling c0 to 10 m/s "
+     "raised the contraction-mean bottom-wall shear at segment 2 by 9-14 % (3.5-4.5 standard "
+     "errors), likely through the compression-dependent viscosity above, and halving dt raised "
+     "its peak by 11-12 % (1.3-2.7 SE); the velocity peaks moved by <= 9 %, within the "
+     "ensembles' +-10 % resolution (benchmarks/numerics_study.py; docs/engine.md section 6c)."),
     ("Shear-rate gradient", "Scanner shear rates use central differences over 2L (correct); the "
      "paper's eqs. 16-17 divide by L, doubling them (`shear_convention: paper`). At 1.1 mm voxels "
      "the bottom-wall value reads 28 % below the true wall shear of a Poiseuille flow "
