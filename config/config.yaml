@@ -57,7 +57,7 @@ numerics:
     density: summation               # sph/rhosum every step (continuity is unstable here: docs/engine.md)
     viscosity: morris                # physical (laminar) viscosity
     h_over_spacing: 2.4              # kernel support / fluid spacing
-    cfl: 0.3                         # dt <= cfl * h / c0
+    cfl: 0.25                        # dt <= cfl * h / c0 (0.3: the power-law pipe is off by 4-6 %: docs/engine.md 6c)
     # Morris coefficient per fluid, calibrated so the effective viscosity (steady Kolmogorov
     # flow, dcmdt.verification) matches the fluid. Resolution-specific: set in the profiles;
     # null here = calibrate automatically (cached) before the run.
