@@ -311,9 +311,13 @@ def set_override(text: str) -> dict:
 
 
 # The segment drive is refreshed about every DRIVE_REFRESH_S, within DRIVE_REFRESH_SPREAD
-# (dcmdt.lammps_input): the schedule changes over seconds, so 7.5 or 12.5 ms serve as well.
+# (dcmdt.lammps_input). The schedule changes over seconds, so a spread of 0.25 (7.5-12.5 ms)
+# would serve as well and saves steps: 0.6 % at CFL 0.25 (522 instead of 525 per output
+# interval at quick), 3.4 % at CFL 0.3. Kept at 0: any change of dt moves the chaotic
+# trajectories, and the discovery's one-replicate noise floor did not survive that (measured:
+# docs/engine.md section 6).
 DRIVE_REFRESH_S = 0.01
-DRIVE_REFRESH_SPREAD = 0.25
+DRIVE_REFRESH_SPREAD = 0.0
 
 
 def _time_step(spacing: float, h: float, c0: float, nu: float, cfl: float,
@@ -325,8 +329,9 @@ def _time_step(spacing: float, h: float, c0: float, nu: float, cfl: float,
     the uninterrupted one bit for bit on one MPI rank (measured: docs/engine.md; a misaligned
     checkpoint re-samples the drive at the restart step and the chaotic particle noise amplifies
     the difference). Of the refresh counts within the spread the one needing the fewest steps
-    is taken (at quick, CFL 0.3: 435 steps per output interval in 29 refreshes of 15 steps,
-    where 25 refreshes would need 450), the one nearest DRIVE_REFRESH_S among equals."""
+    is taken (with a spread of 0.25 at quick and CFL 0.3: 435 steps per output interval in 29
+    refreshes of 15 steps, where 25 refreshes need 450), the one nearest DRIVE_REFRESH_S among
+    equals."""
     dt_max = min(cfl * h / c0, 0.125 * h * h / nu)
     n_min = math.ceil(output_interval / dt_max - 1e-9)
     if not drive_aligned:

@@ -40,8 +40,9 @@ DEVIATIONS = [
      "two 3-seed ensemble studies (quick, fast wave, LOVIS, fill 0.6) doubling c0 to 10 m/s "
      "raised the contraction-mean bottom-wall shear at segment 2 by 9-14 % (3.5-4.5 standard "
      "errors), likely through the compression-dependent viscosity above, and halving dt raised "
-     "its peak by 11-12 % (1.3-2.7 SE); the velocity peaks moved by <= 9 %, within the "
-     "ensembles' +-10 % resolution (benchmarks/numerics_study.py; docs/engine.md section 6c)."),
+     "its peak by 11-12 % (1.3-2.7 SE; at CFL 0.25 and 0.3); the velocity peaks moved by <= 9 %, "
+     "within the ensembles' +-10 % resolution (benchmarks/numerics_study.py; docs/engine.md "
+     "section 6c)."),
     ("Shear-rate gradient", "Scanner shear rates use central differences over 2L (correct); the "
      "paper's eqs. 16-17 divide by L, doubling them (`shear_convention: paper`). At 1.1 mm voxels "
      "the bottom-wall value reads 28 % below the true wall shear of a Poiseuille flow "
