@@ -14,9 +14,9 @@ not counted. Medians over `--repeat` runs. Extrapolations:
     python benchmarks/engine.py --cases knobs --repeat 3   # quick, 2 ranks: the cost knobs
 
 The knobs case measures the two cost settings of the default side by side (medians of
-interleaved repeats): the neighbour skin (`numerics.neighbor_skin_over_h`, 0.25 before, 0.1
-now) and the acoustic CFL number (`numerics.consistent.cfl`: 0.3 was tried and rejected, the
-default stays 0.25: docs/engine.md 6c).
+interleaved repeats): the neighbour skin (`numerics.neighbor_skin_over_h`: default 0.25, 0.1
+measured) and the acoustic CFL number (`numerics.consistent.cfl`: default 0.25, 0.3 measured);
+docs/engine.md 6a says why the default keeps both.
 
 The rheology case compares whole-run wall time (LAMMPS set-ups and the Python strain-rate
 update between the sub-runs included), measured side by side in one invocation.
