@@ -154,7 +154,7 @@ def knobs_cost(args) -> None:
     base = summary.get("skin 0.25, CFL 0.25")
     if base:
         for label, s in summary.items():
-            s["cost_per_simulated_s_over_before"] = round(
+            s["cost_per_simulated_s_over_default"] = round(
                 s["wall_s_per_simulated_s"] / base["wall_s_per_simulated_s"], 3)
     print(json.dumps({"benchmark": "engine_knobs", "wave_s": args.wave, "repeat": args.repeat,
                       "cases": rows, "median": summary}, indent=2))

@@ -338,8 +338,9 @@ def _time_step(spacing: float, h: float, c0: float, nu: float, cfl: float,
         dt = output_interval / n_min
         return dt, max(1, round(DRIVE_REFRESH_S / dt))
     nominal = output_interval / DRIVE_REFRESH_S
-    counts = range(max(1, math.ceil(nominal / (1 + DRIVE_REFRESH_SPREAD))),
-                   max(1, math.floor(nominal / (1 - DRIVE_REFRESH_SPREAD))) + 1)
+    lo = math.ceil(nominal / (1 + DRIVE_REFRESH_SPREAD) - 1e-9)
+    hi = math.floor(nominal / (1 - DRIVE_REFRESH_SPREAD) + 1e-9)
+    counts = range(lo, hi + 1) if 1 <= lo <= hi else (max(1, round(nominal)),)
     n, _, r = min((r * math.ceil(n_min / r), abs(r - nominal), r) for r in counts)
     return output_interval / n, n // r
 
