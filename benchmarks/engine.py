@@ -130,7 +130,8 @@ def main() -> None:
                       "ratios": ratios}, indent=2))
 
 
-KNOBS = {"skin 0.25, CFL 0.25": ("numerics.neighbor_skin_over_h=0.25", "numerics.consistent.cfl=0.25"),
+DEFAULT_KNOBS = "skin 0.25, CFL 0.25"
+KNOBS = {DEFAULT_KNOBS: ("numerics.neighbor_skin_over_h=0.25", "numerics.consistent.cfl=0.25"),
          "skin 0.1, CFL 0.25": ("numerics.neighbor_skin_over_h=0.1", "numerics.consistent.cfl=0.25"),
          "skin 0.1, CFL 0.3": ("numerics.neighbor_skin_over_h=0.1", "numerics.consistent.cfl=0.3")}
 
@@ -151,7 +152,7 @@ def knobs_cost(args) -> None:
             summary[label] = {k: statistics.median(r[k] for r in ok) for k in
                               ("dt_s", "ms_per_step", "wall_s_per_simulated_s",
                                "quick_60s_slow_wall_s")}
-    base = summary.get("skin 0.25, CFL 0.25")
+    base = summary.get(DEFAULT_KNOBS)
     if base:
         for label, s in summary.items():
             s["cost_per_simulated_s_over_default"] = round(

@@ -320,6 +320,11 @@ DRIVE_REFRESH_S = 0.01
 DRIVE_REFRESH_SPREAD = 0.0
 
 
+def _refresh_steps(dt: float) -> int:
+    """Steps per drive refresh where dt is not chosen to align with it."""
+    return max(1, round(DRIVE_REFRESH_S / dt))
+
+
 def _time_step(spacing: float, h: float, c0: float, nu: float, cfl: float,
                output_interval: float, drive_aligned: bool = True) -> tuple[float, int]:
     """(dt, steps per drive refresh): the largest dt within the acoustic CFL and viscous limits
@@ -336,7 +341,7 @@ def _time_step(spacing: float, h: float, c0: float, nu: float, cfl: float,
     n_min = math.ceil(output_interval / dt_max - 1e-9)
     if not drive_aligned:
         dt = output_interval / n_min
-        return dt, max(1, round(DRIVE_REFRESH_S / dt))
+        return dt, _refresh_steps(dt)
     nominal = output_interval / DRIVE_REFRESH_S
     lo = math.ceil(nominal / (1 + DRIVE_REFRESH_SPREAD) - 1e-9)
     hi = math.floor(nominal / (1 - DRIVE_REFRESH_SPREAD) + 1e-9)
@@ -404,7 +409,7 @@ def resolve(cfg: Mapping, for_run: bool = True) -> SimulationParams:
     nu = fluid.kinematic_viscosity_m2_s
     if "dt_s" in nset:
         dt = nset["dt_s"]
-        drive_every = max(1, round(DRIVE_REFRESH_S / dt))
+        drive_every = _refresh_steps(dt)
     else:
         dt, drive_every = _time_step(spacing, h, nset["c0_m_s"], nu, nset.get("cfl", 0.1),
                                      run_cfg["output_interval_s"],
