@@ -201,7 +201,18 @@ discovery:
   noise_window_dynamics: 5
   # real-simulator calibration runs after the linear estimate (1 or 2)
   calibration_runs: 2
-  seed_offset_replicate: 1             # the replicate baseline (noise floor) uses seed + this
+  # replicate baselines (no effect, seeds seed + seed_offset_replicate + 0, 1, ...): with the
+  # baseline they measure the twin's run-to-run spread (sigma, the noise floor); the selection's
+  # residual is taken against their mean. One replicate gave floors a factor 3 apart between
+  # engine states (docs/discovery.md)
+  replicates: 3
+  seed_offset_replicate: 1
+  # a simulated signature whose signal-to-noise is below signature_snr_refine gets probe runs at
+  # this many seeds, each paired with the no-effect run of its seed (the baseline, then the
+  # first replicates): its noise averages down; the selection's residual is then taken
+  # against the other replicates only (at most `replicates`)
+  signature_seeds: 2
+  signature_snr_refine: 3.0
 
 # The 2D partially filled channel (issue 7; Alexiadis et al., the second paper; docs/channel.md).
 # 2D: masses and forces per metre of depth. Deviations from the paper's appendix A5 are marked.

@@ -199,7 +199,7 @@ properties:
     additionalProperties: false
     required: [duration_s, candidates, rheology_reference_shear_s, bic_threshold, confound_chi2,
                floor_fraction, noise_window_dynamics, signature_snr_min, calibration_runs,
-               seed_offset_replicate]
+               replicates, seed_offset_replicate, signature_seeds, signature_snr_refine]
     properties:
       duration_s: {oneOf: [{type: number, exclusiveMinimum: 0}, {type: "null"}]}
       candidates:
@@ -223,7 +223,10 @@ properties:
       noise_window_dynamics: {type: integer, minimum: 1}
       signature_snr_min: {type: number, minimum: 0}
       calibration_runs: {type: integer, minimum: 1, maximum: 2}
+      replicates: {type: integer, minimum: 1, maximum: 16}
       seed_offset_replicate: {type: integer, minimum: 1}
+      signature_seeds: {type: integer, minimum: 1, maximum: 16}
+      signature_snr_refine: {type: number, minimum: 0}
   channel:
     type: object
     additionalProperties: false

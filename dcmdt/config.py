@@ -103,6 +103,13 @@ def validate_config(cfg: Mapping) -> None:
     if cfg["motility"]["pattern"] == "table" and not cfg["motility"].get("table_csv"):
         raise ConfigError("config key 'motility.table_csv' has value None; allowed: a CSV path "
                           "when motility.pattern is 'table'")
+    dc = cfg["discovery"]
+    if dc["signature_seeds"] > dc["replicates"]:
+        raise ConfigError(f"config key 'discovery.signature_seeds' has value "
+                          f"{dc['signature_seeds']!r}; allowed: at most discovery.replicates "
+                          f"({dc['replicates']}): a refined signature pairs its probe runs with "
+                          "the baseline and the first replicates, and at least one replicate must "
+                          "stay independent of every probe")
 
 
 def config_hash(cfg: Mapping) -> str:

@@ -273,22 +273,42 @@ def _stack(values: dict[str, np.ndarray], mask: np.ndarray) -> np.ndarray:
     return np.concatenate([values[k][:, mask].ravel() for k in OBSERVABLES])
 
 
-def _sigma(base: Observed, rep: Observed, noise_std_cm_s: float, n_roi: dict[str, np.ndarray],
-           floor: float, window: int) -> dict[str, np.ndarray]:
+def _run_variance(runs: list[Observed]) -> dict[str, np.ndarray]:
+    """Per observable, (slices, dynamics): the twin's run-to-run variance, the sample variance
+    (ddof 1) over runs that differ only in the seed of their perturbed start (the baseline and
+    the replicates); 0 where a run has no value. Two runs give half their squared difference."""
+    return {k: np.nan_to_num(np.var(np.stack([r.values[k] for r in runs]), axis=0, ddof=1))
+            for k in OBSERVABLES}
+
+
+def _sigma(run_var: dict[str, np.ndarray], base: Observed, noise_std_cm_s: float,
+           n_roi: dict[str, np.ndarray], floor: float, window: int,
+           runs_factor: float = 2.0) -> dict[str, np.ndarray]:
     """Per-observable, per-slice, per-dynamic sigma of a twin-vs-measurement difference: the
-    replicate spread (two independent starts differ like twin and truth), averaged over
-    `window` neighbouring dynamics (the spread is 10-50x larger during a local contraction
-    than before it: measured, docs/discovery.md), the scanner's noise and the model-form floor."""
+    run-to-run variance `run_var` times `runs_factor` (2 for measurement minus one run: twin
+    and truth are two independent starts; 1 + 1/R against the mean of R replicates), averaged
+    over `window` neighbouring dynamics (the spread is 10-50x larger during a local
+    contraction than before it: measured, docs/discovery.md), the scanner's noise and the
+    model-form floor."""
     sig = {}
     kernel = np.ones(max(1, window))
     for k in OBSERVABLES:
-        d2 = np.nan_to_num((rep.values[k] - base.values[k]) ** 2)
+        d2 = runs_factor * run_var[k]
         local = np.array([np.convolve(row, kernel, mode="same")
                           / np.convolve(np.ones_like(row), kernel, mode="same") for row in d2])
         rms = np.sqrt(np.nanmean(base.values[k] ** 2))
         scanner = (noise_std_cm_s ** 2 / np.maximum(n_roi[k], 1)) if k == "mean_velocity_cm_s" else 0.0
         sig[k] = np.sqrt(local + scanner + (floor * rms) ** 2)
     return sig
+
+
+def _mean_of(runs: list[Observed]) -> dict[str, np.ndarray]:
+    return {k: np.mean(np.stack([r.values[k] for r in runs]), axis=0) for k in OBSERVABLES}
+
+
+def _replicate_runs(replicates: int) -> list[str]:
+    """Run names of the replicate baselines (the first keeps its old name: runs are reused)."""
+    return ["replicate"] + [f"replicate_{j + 1}" for j in range(1, replicates)]
 
 
 def _probe_run(c: Candidate) -> str:
@@ -428,9 +448,27 @@ class ConditionState:
     protocol: observation.Protocol
     meas: Observed
     base: Observed
-    rep: Observed
-    sigma: dict
-    sig_runs: dict                 # candidate -> Observed at probe
+    reps: list[Observed]           # the replicate baselines (other seeds, no effect)
+    pairs: int                     # no-effect runs a refined signature is paired with
+    run_var: dict                  # the twin's run-to-run variance (baseline and replicates)
+    sigma: dict                    # of measurement minus one run
+    sigma_r: dict                  # of measurement minus the reference replicates' mean
+    sig_runs: dict                 # candidate -> [Observed at probe, paired with pair_bases]
+
+    @property
+    def pair_bases(self) -> list[Observed]:
+        """The no-effect runs the probe runs are paired with (same seeds): the baseline, then
+        the first replicates."""
+        return [self.base] + self.reps[: self.pairs - 1]
+
+    @property
+    def reference(self) -> list[Observed]:
+        """The replicates the selection's residual is taken against (no probe shares a seed)."""
+        return self.reps[self.pairs - 1:]
+
+    @property
+    def rep_mean(self) -> dict[str, np.ndarray]:
+        return _mean_of(self.reference)
 
 
 def _condition_name(c: dict) -> str:
@@ -456,6 +494,8 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
     gamma_ref = float(dc["rheology_reference_shear_s"])
     jobs = jobs or min(2, os.cpu_count() or 1)
     states: list[ConditionState] = []
+    pairs = int(dc["signature_seeds"])         # <= replicates (config.validate_config)
+    seeds_of: dict[str, list[int]] = {}
     for ds in sets:
         name = _condition_name(ds.condition)
         dyn = float(ds.protocol["dynamic_duration_s"])
@@ -469,8 +509,11 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         duration = float(math.ceil(ends[n - 1] / 0.25) * 0.25)
         sim = Simulator(profile, ds.condition, duration, runs_root / name, jobs=jobs, quiet=quiet)
         protocol = twin_protocol(ds, n)
-        named = {"baseline": ([], sim.seed),
-                 "replicate": ([], sim.seed + int(dc["seed_offset_replicate"]))}
+        replicates = _replicate_runs(int(dc["replicates"]))
+        named = {"baseline": ([], sim.seed)}
+        named.update({rn: ([], sim.seed + int(dc["seed_offset_replicate"]) + j)
+                      for j, rn in enumerate(replicates)})
+        pair_seeds = [named[rn][1] for rn in ["baseline"] + replicates[: pairs - 1]]
         for c in cands.values():
             if not c.scanner:
                 named[_probe_run(c)] = (c.effects(c.probe, sim.eta_newtonian, gamma_ref,
@@ -480,49 +523,78 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         dirs = sim.run(named)
         meas = observe_measured(ds, n)
         base = observe_twin(dirs["baseline"], protocol)
-        rep = observe_twin(dirs["replicate"], protocol)
+        reps = [observe_twin(dirs[rn], protocol) for rn in replicates]
+        run_var = _run_variance([base] + reps)
         n_roi = {k: meas.values["wetted_area_cm2"] / (ds.voxel_m * 100) ** 2 for k in OBSERVABLES}
         # the scanner's documented voxel noise (SPEC 2; a protocol sheet does not carry it)
-        sigma = _sigma(base, rep, observation.Protocol.noise_std_cm_s, n_roi, dc["floor_fraction"],
-                       int(dc["noise_window_dynamics"]))
-        sig_runs = {c: observe_twin(dirs[_probe_run(cands[c])], protocol) for c in cands
+        noise_args = (observation.Protocol.noise_std_cm_s, n_roi, dc["floor_fraction"],
+                      int(dc["noise_window_dynamics"]))
+        sigma = _sigma(run_var, base, *noise_args)
+        sigma_r = _sigma(run_var, base, *noise_args,
+                         runs_factor=1.0 + 1.0 / (len(reps) - pairs + 1))
+        sig_runs = {c: [observe_twin(dirs[_probe_run(cands[c])], protocol)] for c in cands
                     if not cands[c].scanner}
-        states.append(ConditionState(ds, name, sim, protocol, meas, base, rep, sigma, sig_runs))
+        states.append(ConditionState(ds, name, sim, protocol, meas, base, reps, pairs, run_var,
+                                     sigma, sigma_r, sig_runs))
+        seeds_of[name] = pair_seeds
 
-    def vectors(mask_of, twin_of):
-        """Standardised residual of every condition stacked (measurement - twin)."""
+    def vectors(mask_of, twin_of, sigma_of=lambda st: st.sigma):
+        """Standardised residual of every condition stacked (measurement - twin values)."""
         return np.concatenate([
-            _stack({k: (st.meas.values[k] - twin_of(st).values[k]) / st.sigma[k]
+            _stack({k: (st.meas.values[k] - twin_of(st)[k]) / sigma_of(st)[k]
                     for k in OBSERVABLES}, mask_of(st)) for st in states])
 
     cal = lambda st: _split(st.meas.values[OBSERVABLES[0]].shape[1])[0]
     held = lambda st: _split(st.meas.values[OBSERVABLES[0]].shape[1])[1]
-    # The selection's residual is taken against the replicate, the signatures against the
-    # baseline: both are differences of chaotic runs, and sharing one baseline would correlate
-    # a noise-like signature with a noise-like residual (measured: null data sets "explained"
-    # with BIC 10-20 that way). sigma is that of a difference of two runs (step 2).
-    r = np.nan_to_num(vectors(cal, lambda st: st.rep))
+    # The selection's residual is taken against the replicates' mean, the signatures against
+    # the baseline: both are differences of chaotic runs, and sharing one baseline would
+    # correlate a noise-like signature with a noise-like residual (measured: null data sets
+    # "explained" with BIC 10-20 that way). The residual is standardised by its own sigma
+    # (measurement minus the mean of R runs), and so are the signatures it is fitted with;
+    # a signature's signal-to-noise by the sigma of a difference of two runs (step 2).
+    r = np.nan_to_num(vectors(cal, lambda st: st.rep_mean, lambda st: st.sigma_r))
 
-    def run_signature(runs_of: dict, probe: float) -> np.ndarray:
-        """Standardised signature (run - baseline) / (probe sigma) on the calibration dynamics."""
+    def run_signature(runs_of: dict, probe: float, sigma_of=lambda st: st.sigma_r) -> np.ndarray:
+        """Standardised signature on the calibration dynamics: the mean over the probe runs of
+        (probe run - the no-effect run of its seed) / (probe sigma)."""
         return np.nan_to_num(np.concatenate([_stack(
-            {k: (runs_of[st.name].values[k] - st.base.values[k]) / (probe * st.sigma[k])
-             for k in OBSERVABLES}, cal(st)) for st in states]))
+            {k: np.mean([(p.values[k] - b.values[k]) for p, b in zip(runs_of[st.name],
+                                                                     st.pair_bases)], axis=0)
+             / (probe * sigma_of(st)[k]) for k in OBSERVABLES}, cal(st)) for st in states]))
 
     def offset_signature() -> np.ndarray:
         """The scanner offset's analytic signature: 1 on every velocity, 0 on area and shear."""
         return np.nan_to_num(np.concatenate([_stack(
             {k: (np.where(np.isfinite(st.base.values[k]), 1.0, 0.0)
-                 if k == "mean_velocity_cm_s" else np.zeros_like(st.base.values[k])) / st.sigma[k]
-             for k in OBSERVABLES}, cal(st)) for st in states]))
+                 if k == "mean_velocity_cm_s" else np.zeros_like(st.base.values[k]))
+             / st.sigma_r[k] for k in OBSERVABLES}, cal(st)) for st in states]))
 
-    signatures = {name: offset_signature() if c.scanner else
-                  run_signature({st.name: st.sig_runs[name] for st in states}, c.probe)
+    def snr_of(runs_of: dict, probe: float) -> float:
+        """Signal-to-noise of a simulated signature: its |mean difference|^2 per observation
+        over the variance of that mean's noise, sigma^2 of a difference of two runs / the
+        number of pairs (a pure chaotic difference gives ~1)."""
+        s = run_signature(runs_of, probe, lambda st: st.sigma)
+        k = len(next(iter(runs_of.values())))
+        return float(k * probe ** 2 * (s @ s) / r.size)
+    runs_of = lambda name: {st.name: st.sig_runs[name] for st in states}
+    snr = {name: snr_of(runs_of(name), c.probe) for name, c in cands.items() if not c.scanner}
+    # A weak signature (signal-to-noise below signature_snr_refine) is refined: probe runs at
+    # the seeds of the first replicates, each paired with its no-effect run (common random
+    # numbers), average its noise down by the number of pairs
+    weak = [name for name, v in snr.items() if v < dc["signature_snr_refine"]] if pairs > 1 else []
+    if weak:
+        log(f"dcmdt discover: refining the weak signatures {', '.join(weak)} "
+            f"({pairs} seeds each)")
+        for st in states:
+            extra = {f"{_probe_run(cands[w])}_with_{rn}": (w, cands[w].effects(
+                cands[w].probe, st.sim.eta_newtonian, gamma_ref, st.sim.segments), seed)
+                for w in weak for rn, seed in zip(_replicate_runs(pairs), seeds_of[st.name][1:])}
+            dirs = st.sim.run({n: (eff, seed) for n, (_, eff, seed) in extra.items()})
+            for n, (w, _, _) in extra.items():
+                st.sig_runs[w].append(observe_twin(dirs[n], st.protocol))
+        snr.update({name: snr_of(runs_of(name), cands[name].probe) for name in weak})
+    signatures = {name: offset_signature() if c.scanner else run_signature(runs_of(name), c.probe)
                   for name, c in cands.items()}
-    # signal-to-noise of each simulated signature: |probe run - baseline|^2 / sigma^2 per
-    # observation (a pure chaotic difference gives ~1, like the replicate)
-    snr_of = lambda sig, probe: float(probe ** 2 * (sig @ sig) / r.size)
-    snr = {name: snr_of(signatures[name], c.probe) for name, c in cands.items() if not c.scanner}
     # the signature's own noise inflates s.s by ~n / probe^2 and so shrinks the least-squares
     # theta by (SNR - 1) / SNR (errors in variables): `select` undoes it for resolved ones
     deattenuate = {name: v / (v - 1.0) for name, v in snr.items() if v > 1.0}
@@ -559,12 +631,15 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                     calibration.append({"theta": round(th, 5), "chi2": None,
                                         "source": f"simulator: unstable ({exc})"})
                     return math.inf, {}
-                rr = np.nan_to_num(vectors(cal, lambda st: obs[st.name]))
-                return float(rr @ rr), obs
+                return chi2_of(obs), obs
+
+            def chi2_of(obs: dict) -> float:
+                """chi2 of single runs (one per condition) on the calibration dynamics."""
+                rr = np.nan_to_num(vectors(cal, lambda st: obs[st.name].values))
+                return float(rr @ rr)
             probe = c.probe
-            probe_obs = {st.name: st.sig_runs[effect] for st in states}
-            probe_r = np.nan_to_num(vectors(cal, lambda st: probe_obs[st.name]))
-            chi_probe = float(probe_r @ probe_r)
+            probe_obs = {st.name: st.sig_runs[effect][0] for st in states}
+            chi_probe = chi2_of(probe_obs)
             calibration.append({"theta": probe, "chi2": round(chi_probe, 3),
                                 "source": "simulator (the signature run)"})
             mirror = -c.probe
@@ -576,8 +651,8 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                 # signature on the data's side and the estimate is taken from it.
                 chi_m, obs_m = real(mirror, _probe_run(c).replace(f"{c.probe:+g}", f"{mirror:+g}"))
                 if math.isfinite(chi_m):
-                    s_m = run_signature(obs_m, mirror)
-                    v = snr_of(s_m, mirror)
+                    s_m = run_signature({k: [o] for k, o in obs_m.items()}, mirror)
+                    v = snr_of({k: [o] for k, o in obs_m.items()}, mirror)
                     th_m = float(s_m @ r) / float(s_m @ s_m) * (v / (v - 1.0) if v > 1 else 1.0)
                     theta = min(max(th_m, c.bounds[0]), c.bounds[1])
                     calibration.append({"theta": mirror, "chi2": round(chi_m, 3),
@@ -593,7 +668,12 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                                 else None, "source": "simulator"})
             best = min([(chi1, theta, obs1), (chi_probe, probe, probe_obs)], key=lambda b: b[0])
             if dc["calibration_runs"] >= 2:
-                pts = [(0.0, sel["chi2_no_effect"]), (theta, chi1), (probe, chi_probe)]
+                # theta = 0: the mean chi2 of the single runs without the effect (the
+                # baseline and the replicates), like the single runs at theta and the probe
+                chi0 = float(np.mean([chi2_of({st.name: ([st.base] + st.reps)[j]
+                                               for st in states})
+                                      for j in range(1 + len(states[0].reps))]))
+                pts = [(0.0, chi0), (theta, chi1), (probe, chi_probe)]
                 if len({round(p[0], 9) for p in pts}) == 3 and math.isfinite(chi1):
                     t2 = _parabola_minimum(pts, c.bounds)
                     if t2 is not None and abs(t2 - theta) > 0.05 * max(abs(theta), abs(probe)):
@@ -620,8 +700,9 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
             b = float(np.nansum((st.base.values[v_key][i, h] - v_m) ** 2))
             a = float(np.nansum((aft.values[v_key][i, h] - v_m) ** 2))
             # the TSS a perfect model would score: twin and truth are two chaotic runs, which
-            # differ like baseline and replicate, plus the scanner's noise on the ROI mean
-            f = float(np.nansum((st.rep.values[v_key][i, h] - st.base.values[v_key][i, h]) ** 2)
+            # differ by twice the run-to-run variance (baseline and replicates), plus the
+            # scanner's noise on the ROI mean
+            f = float(np.nansum(2.0 * st.run_var[v_key][i, h])
                       + np.nansum(observation.Protocol.noise_std_cm_s ** 2
                                   / np.maximum(n_roi[i, h], 1)))
             tss_floor[key] = round(f, 6)
@@ -677,6 +758,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         "method": {"observables": list(OBSERVABLES), "calibration_dynamics": "even-numbered",
                    "held_out_dynamics": "odd-numbered", "bic_threshold": dc["bic_threshold"],
                    "floor_fraction": dc["floor_fraction"],
+                   "replicates": int(dc["replicates"]),
                    "noise_window_dynamics": dc["noise_window_dynamics"],
                    "signature_snr_min": dc["signature_snr_min"],
                    "rheology_reference_shear_s": gamma_ref,

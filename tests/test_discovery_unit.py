@@ -128,3 +128,36 @@ def test_an_unresolved_signature_is_never_named():
                            signature_snr={"a": 5.0, "b": 1.2, "c": 5.0}, snr_min=3.0)
     assert sel["effect"] == "none"
     assert sel["scores"]["b"]["resolved"] is False and sel["scores"]["b"]["delta_bic"] > 10
+
+
+def _noise_runs(rng, count, scale, shape=(3, 2000)):
+    return [discovery.Observed({k: scale * rng.normal(size=shape) for k in discovery.OBSERVABLES},
+                               {}, {}) for _ in range(count)]
+
+
+@pytest.mark.parametrize("replicates", [3, 7])
+def test_sigma_is_that_of_the_difference_it_standardises(replicates):
+    """Runs of a known run-to-run spread (Gaussian, sd 0.7): sigma of measurement minus one run
+    estimates sqrt(2) x 0.7, of measurement minus the mean of R replicates sqrt(1 + 1/R) x 0.7.
+    The standardised differences of further draws then follow Student's t with the estimate's
+    degrees of freedom, nu = R x the 5-dynamic window: variance nu / (nu - 2) (1.15 at R = 3,
+    1.06 at R = 7; 1.67 with one replicate, whose chi2 is inflated accordingly); checked on
+    3 x 2000 points, sampling error ~2 %."""
+    rng = np.random.default_rng(7)
+    runs = _noise_runs(rng, 1 + replicates, 0.7)
+    var = discovery._run_variance(runs)
+    no_scanner = {k: np.full((3, 2000), np.inf) for k in discovery.OBSERVABLES}
+    args = (runs[0], 0.0, no_scanner, 0.0, 5)
+    truth, single = _noise_runs(rng, 2, 0.7)
+    mean_r = discovery._mean_of(_noise_runs(rng, replicates, 0.7))
+    nu = 5 * replicates
+    for factor, twin in ((2.0, single.values), (1.0 + 1.0 / replicates, mean_r)):
+        sig = discovery._sigma(var, *args, runs_factor=factor)
+        for k in discovery.OBSERVABLES:
+            z = (truth.values[k] - twin[k]) / sig[k]
+            assert np.var(z) == pytest.approx(nu / (nu - 2), abs=0.06), (k, factor)
+
+
+def test_signature_seeds_beyond_the_replicates_are_refused_at_load():
+    with pytest.raises(discovery.ConfigError, match="signature_seeds.*3.*at most.*replicates"):
+        load_config("test", {"discovery": {"replicates": 2, "signature_seeds": 3}})
