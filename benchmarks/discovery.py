@@ -44,7 +44,9 @@ def main() -> None:
     cases_rows = "".join(
         "<tr>" + "".join(f"<td>{html.escape(str(r[k]))}</td>" for k in
                          ("case", "true_effect", "true_theta", "named", "theta", "tss_before",
-                          "tss_after", "tss_reduction", "tss_noise_floor", "simulator_runs", "wall_seconds"))
+                          "tss_after", "tss_reduction", "tss_noise_floor", "tss_excess_reduction",
+                          "chi2_before_held_out", "chi2_after_held_out", "simulator_runs",
+                          "wall_seconds"))
         + "</tr>" for r in result["cases"])
     (rep / "discovery_benchmark.html").write_text(
         "<html><head><meta charset='utf-8'><title>dcmdt discovery benchmark</title></head><body>"
@@ -56,8 +58,9 @@ def main() -> None:
         "<tr><th></th>" + "".join(f"<th>{html.escape(n)}</th>" for n in labels) + "</tr>"
         + rows + "</table><h2>Cases</h2><table border=1><tr>"
         + "".join(f"<th>{k}</th>" for k in ("case", "true", "true theta", "named", "theta",
-                                            "TSS before", "TSS after", "reduction", "TSS noise floor", "runs",
-                                            "wall s"))
+                                            "TSS before", "TSS after", "reduction", "TSS noise floor",
+                                            "excess over the floor closed", "χ² held out before",
+                                            "χ² after", "runs", "wall s"))
         + "</tr>" + cases_rows + "</table></body></html>")
     print(json.dumps(result, indent=2))
 

@@ -4,13 +4,18 @@ missing effect explains it, its calibrated size, and how much of the gap it clos
 Method (docs/discovery.md):
 1. Observables, per condition, slice and dynamic, from the measured maps and from the twin seen
    by the same scanner (noise off): ROI-mean velocity, wetted area, bottom-wall shear rate.
-2. Noise: a replicate baseline (another seed of the perturbed start) measures the twin's own
-   chaotic spread; sigma^2 = replicate spread + scanner noise + a model-form floor.
+2. Noise: replicate baselines (other seeds of the perturbed start; `replicates`, 3) and the
+   baseline measure the twin's own chaotic spread, the run-to-run variance v; sigma^2 of a
+   difference = (2 v for one run, (1 + 1/R) v for a mean of R) + scanner noise + a model-form
+   floor.
 3. Signatures: one run per candidate at its probe magnitude, with the baseline's seed (common
-   random numbers), s_k = (y_k - y_0) / probe; the MRI background offset is analytic.
-4. Selection on the calibration dynamics (even-numbered): the standardised residual projected on
-   each signature (1 parameter), chi^2 and BIC against the no-effect model; the winner must lower
-   BIC by `bic_threshold`, else the verdict is "none". Candidates within `confound_chi2` of the
+   random numbers), s_k = (y_k - y_0) / probe; a weak one (signal-to-noise below
+   `signature_snr_refine`) is averaged over `signature_seeds` such pairs, the further ones at
+   the first replicates' seeds; the MRI background offset is analytic.
+4. Selection on the calibration dynamics (even-numbered): the residual against the mean of the
+   replicates no probe shares a seed with, standardised, projected on each signature
+   (1 parameter), chi^2 and BIC against the no-effect model; the winner must lower BIC by
+   `bic_threshold`, else the verdict is "none". Candidates within `confound_chi2` of the
    winner are reported as not told apart.
 5. Calibration with the real simulator: a run at the linear estimate, then (if needed) a run at
    the minimum of the parabola of chi^2 through the baseline, the probe and that run.
@@ -483,7 +488,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
     there are reused, so discoveries of several data sets of one condition share the baseline,
     replicate and signature runs. With `calibrate=False` (`--name-only`) the named effect keeps
     its linear estimate from the signature and no calibration run is made: the verdict then
-    rests on the nine runs per condition alone, and its "after" is the baseline."""
+    rests on the shared runs per condition alone, and its "after" is the baseline."""
     t0 = time.time()
     out = Path(out)
     runs_root = Path(runs) if runs is not None else out / "runs"

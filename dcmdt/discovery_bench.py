@@ -34,6 +34,13 @@ def truth_of(case_dir: Path, gamma_ref: float = 27.0) -> dict:
     return {"effect": TRUTH_TO_CANDIDATE[name], "theta": theta}
 
 
+def _excess_reduction(before: float, after: float, floor: float | None) -> float | None:
+    """How much of the TSS above the noise floor (the part a model can close) was closed."""
+    if floor is None or before <= floor:
+        return None
+    return round(min(1.0, 1 - (after - floor) / (before - floor)), 4)     # 1: at the floor
+
+
 def score(cases: list[Path], profile: str, out: Path, runs: Path, log=print,
           jobs: int = 2, name_only: frozenset[str] = frozenset()) -> dict:
     """Discover every case (sharing `runs`), score against the truth. The first case makes the
@@ -67,6 +74,10 @@ def score(cases: list[Path], profile: str, out: Path, runs: Path, log=print,
                      "tss_before": before, "tss_after": after,
                      "tss_reduction": round(1 - after / before, 4) if before > 0 else None,
                      "tss_noise_floor": v["tss_noise_floor_total"],
+                     "tss_excess_reduction": _excess_reduction(before, after,
+                                                               v["tss_noise_floor_total"]),
+                     "chi2_before_held_out": v.get("chi2_before_held_out"),
+                     "chi2_after_held_out": v.get("chi2_after_held_out"),
                      "simulator_runs": v["simulator_runs"]["total"],
                      "run_this_call": v["simulator_runs"]["run_this_call"],
                      "wall_seconds": v["wall_seconds"]})

@@ -113,20 +113,24 @@ def write_page(path: Path, verdict: dict, states, after: dict) -> None:
         f"<p>TSS of the mean velocity on held-out dynamics: {verdict['tss_before_total']:.4g} "
         f"before, {verdict['tss_after_total']:.4g} after (cm²/s²); χ² {verdict['chi2_before_held_out']:.4g}"
         f" → {verdict['chi2_after_held_out']:.4g}. The noise floor — the TSS a perfect model "
-        f"would score, from the replicate baseline and the scanner's noise — is "
+        f"would score, from the run-to-run spread of the baseline and its "
+        f"{verdict['method'].get('replicates', 1)} replicate(s) and the scanner's noise — is "
         f"{verdict['tss_noise_floor_total']:.4g} cm²/s²: a gap at the floor cannot shrink "
         "further, whatever the model.</p>",
         "<h2>1. Where they disagree</h2>",
         "<p>χ² per degree of freedom of the standardised residual (measurement − twin) / σ, by "
         "segment, phase of the wave at that segment, observable and slice region; flagged "
-        "beyond p &lt; 0.01. σ combines the twin's own chaotic spread (a replicate baseline), "
-        "the scanner's noise and a model-form floor.</p>",
+        "beyond p &lt; 0.01. σ combines the twin's own chaotic spread (the baseline and its "
+        "replicates, runs that differ only in the seed), the scanner's noise and a model-form "
+        "floor.</p>",
         _map_figure(states),
         _table(flagged) if len(flagged) else "<p>Nothing flagged.</p>",
         "<h2>2. Which effect</h2>",
-        "<p>Each candidate's signature (one simulator run at its probe magnitude, common random "
-        "numbers; the MRI offset analytically) fitted to the residual on the calibration "
-        "dynamics (even-numbered): χ², BIC decrease, likelihood-ratio p.</p>",
+        "<p>Each candidate's signature (a simulator run at its probe magnitude minus the "
+        "no-effect run of the same seed; a weak one averaged over two such pairs; the MRI "
+        "offset analytically) fitted to the residual against the independent replicates on the "
+        "calibration dynamics (even-numbered): χ², BIC decrease, likelihood-ratio p, the "
+        "signature's signal-to-noise.</p>",
         _scores_figure(verdict), _table(scores),
         "<h2>3. Calibration with the simulator</h2>",
         f"<pre>{html.escape(str(verdict['calibration']))}</pre>",

@@ -7,11 +7,12 @@ runs are made once, then each named effect costs one or two calibration runs. Th
 read only to score (dcmdt.discovery_bench); the discovery never sees it.
 
 Measured (docs/discovery.md): every effect is named and every null case answers none. The
-calibration is held to its tolerance and to a closed gap — the held-out TSS at least halves, or
-falls to the noise floor (the TSS a perfect model scores: baseline against replicate plus the
-scanner's noise; 0.53 cm^2/s^2 here, above the TSS of every occlusion, rheology and null case,
-whose mean-velocity gap a 50 % cut cannot resolve) — in 6 of the 8 effect cases of the
-benchmark, and in each of the four calibrated here.
+calibration is held to its tolerance and to a closed gap on the held-out dynamics: the chi2 of
+all observables at least halves, and so does the TSS's excess over the noise floor (the TSS a
+perfect model scores: twice the twin's run-to-run variance from the baseline and three
+replicates, plus the scanner's noise; 0.40 cm^2/s^2 here, above the TSS of every occlusion,
+rheology and null case, whose mean-velocity gap lies inside the twin's own noise) — or the TSS
+reaches the floor.
 """
 from __future__ import annotations
 
@@ -50,9 +51,12 @@ def scored(discovery_dir):
 
 
 def _calibrated(r: dict) -> bool:
-    gap_closed = (r["tss_after"] <= 0.5 * r["tss_before"]
-                  or r["tss_after"] <= r["tss_noise_floor"])
-    return abs(r["theta"] - r["true_theta"]) <= TOLERANCE[r["true_effect"]] and gap_closed
+    floor = r["tss_noise_floor"]
+    gap_closed = (r["tss_after"] - floor <= 0.5 * (r["tss_before"] - floor)
+                  or r["tss_after"] <= floor)
+    chi2_halved = r["chi2_after_held_out"] <= 0.5 * r["chi2_before_held_out"]
+    return (abs(r["theta"] - r["true_theta"]) <= TOLERANCE[r["true_effect"]] and gap_closed
+            and chi2_halved)
 
 
 @pytest.mark.parametrize("case", [c.name for c in CASES])
