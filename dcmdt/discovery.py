@@ -328,7 +328,11 @@ def select(r: np.ndarray, signatures: dict[str, np.ndarray], bounds: dict[str, t
     A simulated signature is the difference of two chaotic runs: where it is no larger than
     the twin's own run-to-run difference (signal-to-noise `signature_snr` below `snr_min`) it
     fits noise as well as any effect, so the candidate is reported as unresolved and never
-    named."""
+    named. The evidence is scaled by the residual's own dispersion after the best fit,
+    phi = max(1, chi2_best / (n - 1)) (quasi-likelihood, as an F test estimates the variance
+    from the residual): sigma from a few runs and residuals correlated over neighbouring
+    dynamics leave the null chi2 / n at 0.7-2.4 (measured), which a known-variance test would
+    read as evidence."""
     from scipy.stats import chi2 as chi2_dist
     n = r.size
     chi0 = float(r @ r)
@@ -346,12 +350,16 @@ def select(r: np.ndarray, signatures: dict[str, np.ndarray], bounds: dict[str, t
         scores[name] = {"theta_linear": round(est, 5), "theta_least_squares": round(theta, 5),
                         "chi2": round(chi, 3),
                         "delta_chi2": round(dchi, 3),
-                        "delta_bic": round(dchi - math.log(n), 3),
-                        "p_likelihood_ratio": float(chi2_dist.sf(max(dchi, 0.0), 1)),
                         "signature_norm": round(math.sqrt(ss), 4),
                         "signature_snr": round(snr.get(name, math.inf), 3)
                         if math.isfinite(snr.get(name, math.inf)) else None,
                         "resolved": snr.get(name, math.inf) >= snr_min}
+    first = lambda k: (not scores[k]["resolved"], scores[k]["chi2"])
+    phi = max(1.0, scores[min(scores, key=first)]["chi2"] / max(n - 1, 1)) if scores else 1.0
+    for sc in scores.values():
+        d = sc["delta_chi2"] / phi
+        sc["delta_bic"] = round(d - math.log(n), 3)
+        sc["p_likelihood_ratio"] = float(chi2_dist.sf(max(d, 0.0), 1))
     # a noisy signature fits noise better than an exact one: its BIC threshold grows by
     # SNR / (SNR - 1), the factor by which its noise inflates s.s
     for name, sc in scores.items():
@@ -359,11 +367,11 @@ def select(r: np.ndarray, signatures: dict[str, np.ndarray], bounds: dict[str, t
         sc["bic_threshold"] = round(bic_threshold * (v / (v - 1.0) if math.isfinite(v) and v > 1
                                                      else 1.0), 3)
     passes = lambda k: scores[k]["resolved"] and scores[k]["delta_bic"] >= scores[k]["bic_threshold"]
-    ranked = sorted(scores, key=lambda k: (not scores[k]["resolved"], scores[k]["chi2"]))
+    ranked = sorted(scores, key=first)
     best = ranked[0]
     named = passes(best)
     confounded = [k for k in ranked[1:] if passes(k)
-                  and scores[k]["chi2"] - scores[best]["chi2"] < confound_chi2] if named else []
+                  and (scores[k]["chi2"] - scores[best]["chi2"]) / phi < confound_chi2] if named else []
     names = list(signatures)
     cos = {}
     for i, a in enumerate(names):
@@ -371,7 +379,8 @@ def select(r: np.ndarray, signatures: dict[str, np.ndarray], bounds: dict[str, t
             na, nb = np.linalg.norm(signatures[a]), np.linalg.norm(signatures[b])
             if na > 0 and nb > 0:
                 cos[f"{a}|{b}"] = round(float(signatures[a] @ signatures[b] / (na * nb)), 3)
-    return {"n_observations": n, "chi2_no_effect": round(chi0, 3), "scores": scores,
+    return {"n_observations": n, "chi2_no_effect": round(chi0, 3), "dispersion": round(phi, 4),
+            "scores": scores,
             "ranking": ranked, "effect": best if named else "none", "confounded_with": confounded,
             "signature_cosine": cos}
 
@@ -588,8 +597,9 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
     # numbers), average its noise down by the number of pairs
     weak = [name for name, v in snr.items() if v < dc["signature_snr_refine"]] if pairs > 1 else []
     if weak:
-        log(f"dcmdt discover: refining the weak signatures {', '.join(weak)} "
-            f"({pairs} seeds each)")
+        log(f"dcmdt discover: refining the weak signatures "
+            f"{', '.join(f'{w} (signal-to-noise {snr[w]:.2f})' for w in weak)}: {pairs} seeds each")
+        first_snr = {w: round(snr[w], 3) for w in weak}
         for st in states:
             extra = {f"{_probe_run(cands[w])}_with_{rn}": (w, cands[w].effects(
                 cands[w].probe, st.sim.eta_newtonian, gamma_ref, st.sim.segments), seed)
@@ -598,6 +608,8 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
             for n, (w, _, _) in extra.items():
                 st.sig_runs[w].append(observe_twin(dirs[n], st.protocol))
         snr.update({name: snr_of(runs_of(name), cands[name].probe) for name in weak})
+    else:
+        first_snr = {}
     signatures = {name: offset_signature() if c.scanner else run_signature(runs_of(name), c.probe)
                   for name, c in cands.items()}
     # the signature's own noise inflates s.s by ~n / probe^2 and so shrinks the least-squares
@@ -741,6 +753,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         "parameters": c.parameters(theta, states[0].sim.eta_newtonian, gamma_ref) if c else {},
         "scores": sel["scores"], "ranking": sel["ranking"],
         "chi2_no_effect_calibration": sel["chi2_no_effect"],
+        "dispersion_calibration": sel["dispersion"],
         "n_observations_calibration": sel["n_observations"],
         "confounded_with": sel["confounded_with"], "warning": warning,
         "signature_cosine": sel["signature_cosine"], "calibration": calibration,
@@ -764,6 +777,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                    "held_out_dynamics": "odd-numbered", "bic_threshold": dc["bic_threshold"],
                    "floor_fraction": dc["floor_fraction"],
                    "replicates": int(dc["replicates"]),
+                   "refined_signatures": {"seeds": pairs, "snr_one_seed": first_snr},
                    "noise_window_dynamics": dc["noise_window_dynamics"],
                    "signature_snr_min": dc["signature_snr_min"],
                    "rheology_reference_shear_s": gamma_ref,

@@ -47,6 +47,28 @@ def test_select_answers_none_on_noise_in_every_seed():
     assert named == 0
 
 
+def test_select_answers_none_on_overdispersed_noise():
+    """Noise twice as wide as sigma says (an underestimated run-to-run spread: the null data
+    sets' chi2 / n reached 2.4). Read as known-variance chi2, a fit gains 4 chi2_1 and crosses
+    the threshold 10 + ln 60 with probability P(chi2_1 > 3.5) ~ 6 % per candidate (~17 % of
+    seeds with three candidates). Scaled by the residual's own dispersion the gain is F(1, 59),
+    beyond 14.1 with probability 4e-4 per candidate (0.24 of 200 seeds expected; 1 in 1000
+    seeds measured): at most one seed may name an effect, and the dispersion reported is the
+    variance, 4 (median of chi2_59 / 59 x 4 = 3.96; sampling error ~3 %)."""
+    named = known_variance = 0
+    phis = []
+    for seed in range(200):
+        rng = np.random.default_rng(seed)
+        sig = {k: v for k, v in _signatures(rng).items() if k != "a_twin"}
+        sel = discovery.select(2.0 * rng.normal(size=60), sig, {k: BOUNDS for k in sig}, 10, 4)
+        named += sel["effect"] != "none"
+        known_variance += any(sc["delta_chi2"] - np.log(60) >= 10 for sc in sel["scores"].values())
+        phis.append(sel["dispersion"])
+    assert named <= 1
+    assert known_variance >= 20            # what the scaling prevents (~34 expected)
+    assert np.median(phis) == pytest.approx(3.96, rel=0.06)
+
+
 def test_select_warns_when_two_candidates_cannot_be_told_apart():
     rng = np.random.default_rng(3)
     sig = _signatures(rng)
