@@ -87,8 +87,8 @@ numerics:
   # dt divides the output interval into whole 10 ms drive refreshes (exact resume; docs/engine.md)
   drive_aligned_time_step: true
   # neighbour-list skin / kernel support: cost only (lists are checked every step); 0.1 costs
-  # 0.88x of 0.25 per step at quick, but moves the chaotic trajectories, which the discovery's
-  # one-replicate noise floor did not survive (docs/engine.md section 6): 0.25 until it does
+  # 0.88x of 0.25 per step at quick, but moves the chaotic trajectories, and the test
+  # profile's weakest discovery case (occlusion x 1.15) flips with them (docs/engine.md 6a)
   neighbor_skin_over_h: 0.25
   settle_damping_kg_s_per_kg: 200.0  # fix viscous gamma / particle mass during settling
 

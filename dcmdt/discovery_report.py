@@ -130,7 +130,9 @@ def write_page(path: Path, verdict: dict, states, after: dict) -> None:
         "no-effect run of the same seed; a weak one averaged over two such pairs; the MRI "
         "offset analytically) fitted to the residual against the independent replicates on the "
         "calibration dynamics (even-numbered): χ², BIC decrease, likelihood-ratio p, the "
-        "signature's signal-to-noise.</p>",
+        "signature's signal-to-noise. The evidence is scaled by the residual's dispersion "
+        f"after the best fit, φ = {verdict.get('dispersion_calibration', 1.0):.3g} "
+        "(χ²/(n − 1), at least 1).</p>",
         _scores_figure(verdict), _table(scores),
         "<h2>3. Calibration with the simulator</h2>",
         f"<pre>{html.escape(str(verdict['calibration']))}</pre>",
