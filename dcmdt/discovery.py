@@ -18,7 +18,8 @@ Method (docs/discovery.md):
    `bic_threshold`, else the verdict is "none". Candidates within `confound_chi2` of the
    winner are reported as not told apart.
 5. Calibration with the real simulator: a run at the linear estimate, then (if needed) a run at
-   the minimum of the parabola of chi^2 through the baseline, the probe and that run.
+   the minimum of the parabola of chi^2 through theta = 0 (the mean over the no-effect runs),
+   the probe and that run.
 6. Verification on the held-out dynamics (odd-numbered): TSS and chi^2 before and after.
 """
 from __future__ import annotations
@@ -560,10 +561,11 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
 
     cal = lambda st: _split(st.meas.values[OBSERVABLES[0]].shape[1])[0]
     held = lambda st: _split(st.meas.values[OBSERVABLES[0]].shape[1])[1]
-    # The selection's residual is taken against the replicates' mean, the signatures against
-    # the baseline: both are differences of chaotic runs, and sharing one baseline would
-    # correlate a noise-like signature with a noise-like residual (measured: null data sets
-    # "explained" with BIC 10-20 that way). The residual is standardised by its own sigma
+    # The selection's residual is taken against the mean of the reference replicates, the
+    # signatures against the no-effect runs of their own seeds (the baseline, then the first
+    # replicates): both are differences of chaotic runs, and sharing a run would correlate a
+    # noise-like signature with a noise-like residual (measured: null data sets "explained"
+    # with BIC 10-20 that way). The residual is standardised by its own sigma
     # (measurement minus the mean of R runs), and so are the signatures it is fitted with;
     # a signature's signal-to-noise by the sigma of a difference of two runs (step 2).
     r = np.nan_to_num(vectors(cal, lambda st: st.rep_mean, lambda st: st.sigma_r))
