@@ -14,7 +14,8 @@ Method (docs/discovery.md):
    the first replicates' seeds; the MRI background offset is analytic.
 4. Selection on the calibration dynamics (even-numbered): the residual against the mean of the
    replicates no probe shares a seed with, standardised, projected on each signature
-   (1 parameter), chi^2 and BIC against the no-effect model; the winner must lower BIC by
+   (1 parameter), chi^2 and BIC against the no-effect model, the evidence scaled by the
+   residual's dispersion after the best fit; the winner must lower BIC by
    `bic_threshold`, else the verdict is "none". Candidates within `confound_chi2` of the
    winner are reported as not told apart.
 5. Calibration with the real simulator: a run at the linear estimate, then (if needed) a run at
