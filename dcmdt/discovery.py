@@ -465,7 +465,7 @@ class ConditionState:
     meas: Observed
     base: Observed
     reps: list[Observed]           # the replicate baselines (other seeds, no effect)
-    pairs: int                     # no-effect runs a refined signature is paired with
+    pair_seeds: list[int]          # seeds of the no-effect runs a signature is paired with
     run_var: dict                  # the twin's run-to-run variance (baseline and replicates)
     sigma: dict                    # of measurement minus one run
     sigma_r: dict                  # of measurement minus the reference replicates' mean
@@ -475,12 +475,12 @@ class ConditionState:
     def pair_bases(self) -> list[Observed]:
         """The no-effect runs the probe runs are paired with (same seeds): the baseline, then
         the first replicates."""
-        return [self.base] + self.reps[: self.pairs - 1]
+        return [self.base] + self.reps[: len(self.pair_seeds) - 1]
 
     @property
     def reference(self) -> list[Observed]:
         """The replicates the selection's residual is taken against (no probe shares a seed)."""
-        return self.reps[self.pairs - 1:]
+        return self.reps[len(self.pair_seeds) - 1:]
 
     @property
     def rep_mean(self) -> dict[str, np.ndarray]:
@@ -511,7 +511,6 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
     jobs = jobs or min(2, os.cpu_count() or 1)
     states: list[ConditionState] = []
     pairs = int(dc["signature_seeds"])         # <= replicates (config.validate_config)
-    seeds_of: dict[str, list[int]] = {}
     for ds in sets:
         name = _condition_name(ds.condition)
         dyn = float(ds.protocol["dynamic_duration_s"])
@@ -550,9 +549,8 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                          runs_factor=1.0 + 1.0 / (len(reps) - pairs + 1))
         sig_runs = {c: [observe_twin(dirs[_probe_run(cands[c])], protocol)] for c in cands
                     if not cands[c].scanner}
-        states.append(ConditionState(ds, name, sim, protocol, meas, base, reps, pairs, run_var,
-                                     sigma, sigma_r, sig_runs))
-        seeds_of[name] = pair_seeds
+        states.append(ConditionState(ds, name, sim, protocol, meas, base, reps, pair_seeds,
+                                     run_var, sigma, sigma_r, sig_runs))
 
     def vectors(mask_of, twin_of, sigma_of=lambda st: st.sigma):
         """Standardised residual of every condition stacked (measurement - twin values)."""
@@ -606,7 +604,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         for st in states:
             extra = {f"{_probe_run(cands[w])}_with_{rn}": (w, cands[w].effects(
                 cands[w].probe, st.sim.eta_newtonian, gamma_ref, st.sim.segments), seed)
-                for w in weak for rn, seed in zip(_replicate_runs(pairs), seeds_of[st.name][1:])}
+                for w in weak for rn, seed in zip(_replicate_runs(pairs), st.pair_seeds[1:])}
             dirs = st.sim.run({n: (eff, seed) for n, (_, eff, seed) in extra.items()})
             for n, (w, _, _) in extra.items():
                 st.sig_runs[w].append(observe_twin(dirs[n], st.protocol))
