@@ -34,6 +34,36 @@ def truth_of(case_dir: Path, gamma_ref: float = 27.0) -> dict:
     return {"effect": TRUTH_TO_CANDIDATE[name], "theta": theta}
 
 
+# A calibration is met when its theta lies within this of the truth (theta: rheology 1 - n;
+# occlusion scale - 1; timing s; tilt degrees: a quarter to a half of the smaller magnitude
+# tested) and the gap closed on the held-out dynamics (calibration_checks).
+TOLERANCE = {"rheology": 0.12, "timing_offset_s": 0.25, "occlusion_scale": 0.06, "tilt_deg": 2.5}
+
+
+def calibration_checks(row: dict) -> dict | None:
+    """The checks of one calibrated case (None where nothing was calibrated): theta within
+    TOLERANCE; the TSS's excess over the noise floor at least halved or the floor reached (the
+    TSS a perfect model scores is the floor: at the test profile every occlusion, rheology and
+    null case lies at it); the held-out chi2 of all observables at least halved; and, reported
+    beside them, the TSS itself at least halved (the issue's literal criterion, which the floor
+    makes unreachable where the gap lies inside the twin's own noise). `met`: all but the last."""
+    if not row["calibrated"] or row["theta"] is None or row["true_effect"] not in TOLERANCE:
+        return None
+    floor, before, after = row["tss_noise_floor"], row["tss_before"], row["tss_after"]
+    checks = {
+        "theta_within_tolerance":
+            abs(row["theta"] - row["true_theta"]) <= TOLERANCE[row["true_effect"]],
+        "tss_excess_halved": (floor is not None
+                              and (after - floor <= 0.5 * (before - floor) or after <= floor)),
+        "chi2_halved": (row["chi2_after_held_out"] is not None
+                        and row["chi2_after_held_out"] <= 0.5 * row["chi2_before_held_out"]),
+        "tss_halved": before > 0 and after <= 0.5 * before,
+    }
+    checks["met"] = (checks["theta_within_tolerance"] and checks["tss_excess_halved"]
+                     and checks["chi2_halved"])
+    return checks
+
+
 def _excess_reduction(before: float, after: float, floor: float | None) -> float | None:
     """How much of the TSS above the noise floor (the part a model can close) was closed."""
     if floor is None or before <= floor:
@@ -81,12 +111,17 @@ def score(cases: list[Path], profile: str, out: Path, runs: Path, log=print,
                      "simulator_runs": v["simulator_runs"]["total"],
                      "run_this_call": v["simulator_runs"]["run_this_call"],
                      "wall_seconds": v["wall_seconds"]})
+        rows[-1]["calibration_checks"] = calibration_checks(rows[-1])
     labels = sorted({r["true_effect"] for r in rows} | {r["named"] for r in rows})
     confusion = {t: {n: sum(1 for r in rows if r["true_effect"] == t and r["named"] == n)
                      for n in labels} for t in labels}
     nulls = [r for r in rows if r["true_effect"] == "none"]
+    checked = [r["calibration_checks"] for r in rows if r["calibration_checks"] is not None]
     return {"cases": rows, "confusion": confusion,
             "false_discovery_rate": (sum(r["named"] != "none" for r in nulls) / len(nulls)
                                      if nulls else None),
             "null_cases": len(nulls),
+            "calibrations": {"checked": len(checked),
+                             "met": sum(c["met"] for c in checked),
+                             "tss_halved": sum(c["tss_halved"] for c in checked)},
             "correct": sum(r["named"] == r["true_effect"] for r in rows), "total": len(rows)}

@@ -32,9 +32,6 @@ pytestmark = [pytest.mark.lammps, pytest.mark.slow]
 # calibrates all eight; calibrating all eight took 19 min of the suite.
 CASES = sorted((ROOT / "data_synthetic" / "discovery_test").iterdir())
 CALIBRATED = ("timing_0.5", "tilt_5", "occlusion_0.75", "rheology_0.7")
-# calibrated theta within this of the truth (theta: rheology 1 - n; occlusion scale - 1;
-# timing s; tilt degrees): a quarter to a half of the smaller magnitude tested
-TOLERANCE = {"rheology": 0.12, "timing_offset_s": 0.25, "occlusion_scale": 0.06, "tilt_deg": 2.5}
 
 
 @pytest.fixture(scope="module")
@@ -50,15 +47,6 @@ def scored(discovery_dir):
     return {r["case"]: r for r in result["cases"]}
 
 
-def _calibrated(r: dict) -> bool:
-    floor = r["tss_noise_floor"]
-    gap_closed = (r["tss_after"] - floor <= 0.5 * (r["tss_before"] - floor)
-                  or r["tss_after"] <= floor)
-    chi2_halved = r["chi2_after_held_out"] <= 0.5 * r["chi2_before_held_out"]
-    return (abs(r["theta"] - r["true_theta"]) <= TOLERANCE[r["true_effect"]] and gap_closed
-            and chi2_halved)
-
-
 @pytest.mark.parametrize("case", [c.name for c in CASES])
 def test_discovery_names_the_hidden_effect(scored, case):
     r = scored[case]
@@ -72,7 +60,9 @@ def test_discovery_names_the_hidden_effect(scored, case):
 
 @pytest.mark.parametrize("case", CALIBRATED)
 def test_calibration_meets_its_tolerance_and_closes_the_gap(scored, case):
-    assert _calibrated(scored[case]), scored[case]
+    """theta within dcmdt.discovery_bench.TOLERANCE, the TSS's excess over the noise floor
+    halved (or the floor reached), the held-out chi2 halved."""
+    assert scored[case]["calibration_checks"]["met"], scored[case]
 
 
 def test_twin_observations_are_cached_exactly(scored, discovery_dir, tmp_path):

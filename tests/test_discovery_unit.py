@@ -183,3 +183,22 @@ def test_sigma_is_that_of_the_difference_it_standardises(replicates):
 def test_signature_seeds_beyond_the_replicates_are_refused_at_load():
     with pytest.raises(discovery.ConfigError, match="signature_seeds.*3.*at most.*replicates"):
         load_config("test", {"discovery": {"replicates": 2, "signature_seeds": 3}})
+
+
+def test_calibration_checks_apply_each_criterion():
+    """dcmdt.discovery_bench.calibration_checks on rows built by hand: a calibration is met
+    only with theta within the tolerance, the TSS's excess over the floor halved (or the floor
+    reached) and the held-out chi2 halved; the TSS itself halved is reported beside them."""
+    from dcmdt.discovery_bench import TOLERANCE, calibration_checks
+    good = {"calibrated": True, "true_effect": "tilt_deg", "true_theta": 5.0,
+            "theta": 5.0 + 0.9 * TOLERANCE["tilt_deg"],
+            "tss_before": 1.0, "tss_after": 0.54, "tss_noise_floor": 0.1,
+            "chi2_before_held_out": 100.0, "chi2_after_held_out": 50.0}
+    c = calibration_checks(good)
+    assert c["met"] and not c["tss_halved"]                 # excess 0.9 -> 0.44: halved
+    assert calibration_checks({**good, "tss_after": 0.56})["met"] is False
+    assert calibration_checks({**good, "tss_after": 0.09, "tss_before": 0.095})["met"]  # floor
+    assert calibration_checks({**good, "chi2_after_held_out": 50.1})["met"] is False
+    assert calibration_checks({**good, "theta": 5.0 + 1.1 * TOLERANCE["tilt_deg"]})["met"] is False
+    assert calibration_checks({**good, "tss_after": 0.5})["tss_halved"]
+    assert calibration_checks({**good, "calibrated": False}) is None
