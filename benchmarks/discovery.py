@@ -33,7 +33,8 @@ def _met(row: dict) -> str:
     c = row["calibration_checks"]
     if c is None:
         return "—"
-    missed = [k for k in ("theta_within_tolerance", "tss_excess_halved", "chi2_halved") if not c[k]]
+    missed = [k for k in ("right_effect", "theta_within_tolerance", "tss_excess_halved",
+                          "chi2_halved") if not c[k]]
     return "yes" if c["met"] else "no: " + ", ".join(missed)
 
 

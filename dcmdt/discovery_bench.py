@@ -41,25 +41,28 @@ TOLERANCE = {"rheology": 0.12, "timing_offset_s": 0.25, "occlusion_scale": 0.06,
 
 
 def calibration_checks(row: dict) -> dict | None:
-    """The checks of one calibrated case (None where nothing was calibrated): theta within
-    TOLERANCE; the TSS's excess over the noise floor at least halved or the floor reached (the
-    TSS a perfect model scores is the floor: at the test profile every occlusion, rheology and
-    null case lies at it); the held-out chi2 of all observables at least halved; and, reported
-    beside them, the TSS itself at least halved (the issue's literal criterion, which the floor
-    makes unreachable where the gap lies inside the twin's own noise). `met`: all but the last."""
+    """The checks of one calibrated case (None where nothing was calibrated): the effect named
+    right; theta within TOLERANCE; the TSS's excess over the noise floor at least halved or the
+    floor reached (the TSS a perfect model scores is the floor: at the test profile every
+    occlusion, rheology and null case lies at it); the held-out chi2 of all observables at
+    least halved; and, reported beside them, the TSS itself at least halved (the issue's
+    literal criterion, which the floor makes unreachable where the gap lies inside the twin's
+    own noise). `met`: all but the last."""
     if not row["calibrated"] or row["theta"] is None or row["true_effect"] not in TOLERANCE:
         return None
     floor, before, after = row["tss_noise_floor"], row["tss_before"], row["tss_after"]
+    right = row["named"] == row["true_effect"]
     checks = {
+        "right_effect": right,
         "theta_within_tolerance":
-            abs(row["theta"] - row["true_theta"]) <= TOLERANCE[row["true_effect"]],
+            right and abs(row["theta"] - row["true_theta"]) <= TOLERANCE[row["true_effect"]],
         "tss_excess_halved": (floor is not None
                               and (after - floor <= 0.5 * (before - floor) or after <= floor)),
         "chi2_halved": (row["chi2_after_held_out"] is not None
                         and row["chi2_after_held_out"] <= 0.5 * row["chi2_before_held_out"]),
         "tss_halved": before > 0 and after <= 0.5 * before,
     }
-    checks["met"] = (checks["theta_within_tolerance"] and checks["tss_excess_halved"]
+    checks["met"] = (right and checks["theta_within_tolerance"] and checks["tss_excess_halved"]
                      and checks["chi2_halved"])
     return checks
 

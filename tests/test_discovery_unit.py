@@ -190,7 +190,7 @@ def test_calibration_checks_apply_each_criterion():
     only with theta within the tolerance, the TSS's excess over the floor halved (or the floor
     reached) and the held-out chi2 halved; the TSS itself halved is reported beside them."""
     from dcmdt.discovery_bench import TOLERANCE, calibration_checks
-    good = {"calibrated": True, "true_effect": "tilt_deg", "true_theta": 5.0,
+    good = {"calibrated": True, "named": "tilt_deg", "true_effect": "tilt_deg", "true_theta": 5.0,
             "theta": 5.0 + 0.9 * TOLERANCE["tilt_deg"],
             "tss_before": 1.0, "tss_after": 0.54, "tss_noise_floor": 0.1,
             "chi2_before_held_out": 100.0, "chi2_after_held_out": 50.0}
@@ -202,3 +202,5 @@ def test_calibration_checks_apply_each_criterion():
     assert calibration_checks({**good, "theta": 5.0 + 1.1 * TOLERANCE["tilt_deg"]})["met"] is False
     assert calibration_checks({**good, "tss_after": 0.5})["tss_halved"]
     assert calibration_checks({**good, "calibrated": False}) is None
+    wrong = calibration_checks({**good, "named": "rheology", "theta": 5.0})  # the truth's value
+    assert not wrong["right_effect"] and not wrong["met"]
