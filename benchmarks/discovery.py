@@ -25,7 +25,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from dcmdt.discovery_bench import score  # noqa: E402
+from dcmdt.discovery_bench import MET_CRITERIA, score  # noqa: E402
 from dcmdt.jsonio import write_json  # noqa: E402
 
 
@@ -33,8 +33,7 @@ def _met(row: dict) -> str:
     c = row["calibration_checks"]
     if c is None:
         return "—"
-    missed = [k for k in ("right_effect", "theta_within_tolerance", "tss_excess_halved",
-                          "chi2_halved") if not c[k]]
+    missed = [k for k in MET_CRITERIA if not c[k]]
     return "yes" if c["met"] else "no: " + ", ".join(missed)
 
 

@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 # case -> (effects, seed). Rheology: a power law through the fluid's Newtonian viscosity
 # (LOVIS 26 mPa s) at discovery.rheology_reference_shear_s = 27 1/s: K = 0.026 x 27^(1 - n).
-CASES = {                   # the rheology truths (twice the cost of the others) first
+CASES = {                   # the rheology truths (the costliest: 495 s against ≈ 400 s) first
     "rheology_0.5": (["rheology=power_law", "rheology.n=0.5", "rheology.K=0.1351"], 31),
     "rheology_0.7": (["rheology=power_law", "rheology.n=0.3", "rheology.K=0.26117"], 32),
     "timing_0.5": (["timing_offset_s=0.5"], 13),

@@ -38,6 +38,8 @@ def truth_of(case_dir: Path, gamma_ref: float = 27.0) -> dict:
 # occlusion scale - 1; timing s; tilt degrees: a quarter to a half of the smaller magnitude
 # tested) and the gap closed on the held-out dynamics (calibration_checks).
 TOLERANCE = {"rheology": 0.12, "timing_offset_s": 0.25, "occlusion_scale": 0.06, "tilt_deg": 2.5}
+# the checks a met calibration passes (calibration_checks also reports "tss_halved")
+MET_CRITERIA = ("right_effect", "theta_within_tolerance", "tss_excess_halved", "chi2_halved")
 
 
 def calibration_checks(row: dict) -> dict | None:
@@ -47,7 +49,7 @@ def calibration_checks(row: dict) -> dict | None:
     occlusion, rheology and null case lies at it); the held-out chi2 of all observables at
     least halved; and, reported beside them, the TSS itself at least halved (the issue's
     literal criterion, which the floor makes unreachable where the gap lies inside the twin's
-    own noise). `met`: all but the last."""
+    own noise). `met`: all of MET_CRITERIA, i.e. all but the last."""
     if not row["calibrated"] or row["theta"] is None or row["true_effect"] not in TOLERANCE:
         return None
     floor, before, after = row["tss_noise_floor"], row["tss_before"], row["tss_after"]
@@ -62,8 +64,7 @@ def calibration_checks(row: dict) -> dict | None:
                         and row["chi2_after_held_out"] <= 0.5 * row["chi2_before_held_out"]),
         "tss_halved": before > 0 and after <= 0.5 * before,
     }
-    checks["met"] = (right and checks["theta_within_tolerance"] and checks["tss_excess_halved"]
-                     and checks["chi2_halved"])
+    checks["met"] = all(checks[k] for k in MET_CRITERIA)
     return checks
 
 
