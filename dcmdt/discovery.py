@@ -318,8 +318,15 @@ def _replicate_runs(replicates: int) -> list[str]:
     return ["replicate"] + [f"replicate_{j + 1}" for j in range(1, replicates)]
 
 
-def _probe_run(c: Candidate) -> str:
-    return f"probe_{c.name}_{c.probe:+g}"
+def _probe_run(c: Candidate, value: float | None = None) -> str:
+    """Run name of the candidate's signature run at its probe (or at `value`: the mirror)."""
+    return f"probe_{c.name}_{c.probe if value is None else value:+g}"
+
+
+def _mirror_of(c: Candidate) -> float:
+    """The probe mirrored through the baseline, held to the bounds (0 = no mirror there)."""
+    m = min(max(-c.probe, c.bounds[0]), c.bounds[1])
+    return m if m * c.probe < 0 else 0.0
 
 
 def select(r: np.ndarray, signatures: dict[str, np.ndarray], bounds: dict[str, tuple],
@@ -616,8 +623,50 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
     # the signature's own noise inflates s.s by ~n / probe^2 and so shrinks the least-squares
     # theta by (SNR - 1) / SNR (errors in variables): `select` undoes it for resolved ones
     deattenuate = {name: v / (v - 1.0) for name, v in snr.items() if v > 1.0}
-    sel = select(r, signatures, {k: c.bounds for k, c in cands.items()}, dc["bic_threshold"],
-                 dc["confound_chi2"], snr, dc["signature_snr_min"], deattenuate)
+    from .runner import SimulationUnstable
+    bounds = {k: c.bounds for k, c in cands.items()}
+    sel = select(r, signatures, bounds, dc["bic_threshold"], dc["confound_chi2"], snr,
+                 dc["signature_snr_min"], deattenuate)
+    # A candidate that could be named with theta on the other side of the baseline than its
+    # probe is re-scored, before anything is named, with a signature run at the mirrored
+    # probe: a response that is not odd in theta (a contracted lumen's area goes as
+    # (1 - occlusion)^2) is mis-scaled and mis-shaped by the one-sided signature, which then
+    # loses to a wrong candidate (measured at the quick profile: occlusion x 0.75 named
+    # rheology, docs/discovery.md). Repeated until no candidate that passes is left to mirror.
+    mirrored: dict[str, dict] = {}
+    mirrored_obs: dict[str, dict[str, Observed]] = {}
+    while True:
+        todo = [k for k in sel["ranking"] if k not in mirrored and not cands[k].scanner
+                and _mirror_of(cands[k]) != 0.0
+                and sel["scores"][k]["theta_least_squares"] * cands[k].probe < 0
+                and sel["scores"][k]["resolved"]
+                and sel["scores"][k]["delta_bic"] >= sel["scores"][k]["bic_threshold"]]
+        if not todo:
+            break
+        for name in todo:
+            c, m = cands[name], _mirror_of(cands[name])
+            tag = _probe_run(c, m)
+            try:
+                obs_m = {st.name: observe_twin(st.sim.run({tag: (c.effects(
+                    m, st.sim.eta_newtonian, gamma_ref, st.sim.segments), st.sim.seed)})[tag],
+                    st.protocol) for st in states}
+            except SimulationUnstable as exc:
+                mirrored[name] = {"probe": m, "unstable": str(exc)}
+                continue
+            runs_m = {k: [o] for k, o in obs_m.items()}
+            v = snr_of(runs_m, m)
+            mirrored[name] = {"probe": m, "signature_snr": round(v, 3),
+                              "signature_snr_probe": round(snr[name], 3),
+                              "delta_bic_probe": sel["scores"][name]["delta_bic"]}
+            log(f"dcmdt discover: {name} re-scored with its probe mirrored to {m:+g} "
+                f"(theta on the data's side; signal-to-noise {v:.2f})")
+            mirrored_obs[name] = obs_m
+            signatures[name], snr[name] = run_signature(runs_m, m), v
+            deattenuate.pop(name, None)
+            if v > 1.0:
+                deattenuate[name] = v / (v - 1.0)
+        sel = select(r, signatures, bounds, dc["bic_threshold"], dc["confound_chi2"], snr,
+                     dc["signature_snr_min"], deattenuate)
     effect = sel["effect"]
     calibration = []
     after_twin = {st.name: st.base for st in states}
@@ -633,8 +682,6 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
             calibration.append({"theta": theta, "chi2": sel["scores"][effect]["chi2"],
                                 "source": "linear estimate (named only: no calibration run)"})
         else:
-            from .runner import SimulationUnstable
-
             def real(th: float, tag: str | None = None) -> tuple[float, dict]:
                 """chi2 of a real run at th; an unstable run (e.g. an occlusion the membrane
                 cannot hold) is recorded and scores infinity."""
@@ -655,29 +702,17 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                 """chi2 of single runs (one per condition) on the calibration dynamics."""
                 rr = np.nan_to_num(vectors(cal, lambda st: obs[st.name].values))
                 return float(rr @ rr)
-            probe = c.probe
-            probe_obs = {st.name: st.sig_runs[effect][0] for st in states}
+            # the signature run is the calibration's first point: the mirrored one where the
+            # selection re-scored the effect on the data's side (a -0.25 occlusion truth was
+            # estimated at -0.12 from the +0.25 probe, at -0.23 from the mirrored one)
+            if effect in mirrored_obs:
+                probe, probe_obs = mirrored[effect]["probe"], mirrored_obs[effect]
+                source = "simulator (the mirrored signature run)"
+            else:
+                probe, probe_obs = c.probe, {st.name: st.sig_runs[effect][0] for st in states}
+                source = "simulator (the signature run)"
             chi_probe = chi2_of(probe_obs)
-            calibration.append({"theta": probe, "chi2": round(chi_probe, 3),
-                                "source": "simulator (the signature run)"})
-            mirror = -c.probe
-            if theta * c.probe < 0 and c.bounds[0] <= mirror <= c.bounds[1]:
-                # The data lie on the other side of the baseline than the probe. A response
-                # that is not odd in theta (the contracted lumen's area goes as (1 - occlusion)^2)
-                # mis-scales a one-sided secant (measured: a -0.25 occlusion truth estimated at
-                # -0.12 from the +0.25 probe), so one run at the mirrored probe gives the
-                # signature on the data's side and the estimate is taken from it.
-                chi_m, obs_m = real(mirror, _probe_run(c).replace(f"{c.probe:+g}", f"{mirror:+g}"))
-                if math.isfinite(chi_m):
-                    s_m = run_signature({k: [o] for k, o in obs_m.items()}, mirror)
-                    v = snr_of({k: [o] for k, o in obs_m.items()}, mirror)
-                    th_m = float(s_m @ r) / float(s_m @ s_m) * (v / (v - 1.0) if v > 1 else 1.0)
-                    theta = min(max(th_m, c.bounds[0]), c.bounds[1])
-                    calibration.append({"theta": mirror, "chi2": round(chi_m, 3),
-                                        "source": "simulator (mirrored probe)",
-                                        "theta_linear": round(theta, 5),
-                                        "signature_snr": round(v, 3)})
-                    probe, chi_probe, probe_obs = mirror, chi_m, obs_m
+            calibration.append({"theta": probe, "chi2": round(chi_probe, 3), "source": source})
             chi1, obs1 = real(theta)
             if not math.isfinite(chi1):            # halfway back towards the stable probe
                 theta = 0.5 * (theta + probe)
@@ -757,7 +792,8 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         "dispersion_calibration": sel["dispersion"],
         "n_observations_calibration": sel["n_observations"],
         "confounded_with": sel["confounded_with"], "warning": warning,
-        "signature_cosine": sel["signature_cosine"], "calibration": calibration,
+        "signature_cosine": sel["signature_cosine"], "mirrored_signatures": mirrored,
+        "calibration": calibration,
         "calibrated": effect != "none" and (cands[effect].scanner or calibrate),
         "tss_before": tss_before, "tss_after": tss_after,
         "tss_before_total": round(sum(tss_before.values()), 6),

@@ -90,6 +90,25 @@ def _curves_figure(states, after: dict) -> str:
     return _png(fig)
 
 
+def _mirrored_note(mirrored: dict) -> str:
+    """Which candidates were re-scored with their probe mirrored onto the data's side."""
+    if not mirrored:
+        return ""
+    items = []
+    for name, m in mirrored.items():
+        if "unstable" in m:
+            items.append(f"{html.escape(name)}: the mirrored run at {m['probe']:+g} went "
+                         f"unstable ({html.escape(m['unstable'])}); scored from its probe")
+        else:
+            items.append(f"{html.escape(name)}: probe mirrored to {m['probe']:+g} (ΔBIC "
+                         f"{m['delta_bic_probe']:.3g} from the probe's side; signal-to-noise "
+                         f"{m['signature_snr_probe']:.3g} → {m['signature_snr']:.3g})")
+    return ("<p>Re-scored before the selection with a signature run on the data's side of the "
+            "baseline (θ̂ had the other sign than the probe; a response that is not odd in θ is "
+            "mis-shaped by a one-sided signature): " + "; ".join(items) + ". The table shows "
+            "the re-scored values.</p>")
+
+
 def write_page(path: Path, verdict: dict, states, after: dict) -> None:
     e = verdict["effect"]
     head = (f"<b>{html.escape(e)}</b> with {html.escape(str(verdict['parameters']))}"
@@ -133,6 +152,7 @@ def write_page(path: Path, verdict: dict, states, after: dict) -> None:
         "signature's signal-to-noise. The evidence is scaled by the residual's dispersion "
         f"after the best fit, φ = {verdict.get('dispersion_calibration', 1.0):.3g} "
         "(χ²/(n − 1), at least 1).</p>",
+        _mirrored_note(verdict.get("mirrored_signatures") or {}),
         _scores_figure(verdict), _table(scores),
         "<h2>3. Calibration with the simulator</h2>",
         f"<pre>{html.escape(str(verdict['calibration']))}</pre>",

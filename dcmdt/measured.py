@@ -335,9 +335,6 @@ def load(path: str | Path, verify_checksums: bool = True) -> MeasuredDataSet:
         if (np.abs(v[roi]) > venc * (1 + 1e-5)).any():
             raise MeasuredDataError(f"{fpath}: field 'velocity_cm_s' exceeds the VENC "
                                     f"({venc} cm/s) inside the ROI: not phase-contrast velocities")
-        empty = [d for d in range(shape[0]) if not roi[d].any()]
-        if empty:
-            raise MeasuredDataError(f"{fpath}: field 'roi' is empty in dynamics {empty}")
         if seg in slices:
             raise MeasuredDataError(f"{ew}: field 'segment' {seg} appears twice")
         slices[seg] = SliceData(seg, float(e["position_x_m"]), np.where(roi, v, np.nan), roi,

@@ -112,13 +112,24 @@ def _peak4(values: np.ndarray, mean: float) -> float:
 def map_metrics(velocity_cm_s: np.ndarray, roi: np.ndarray, voxel_m: float,
                 times_s: np.ndarray, segment: int, source: str,
                 convention: str = "central") -> list[dict]:
-    """Per-dynamic metrics of one slice's velocity maps (D, rows, cols)."""
+    """Per-dynamic metrics of one slice's velocity maps (D, rows, cols). A dynamic whose ROI
+    is empty (the slice ran dry: a tilted or drained lumen) is a measurement too: its flow
+    rate is 0 and its samples 0, while the velocities and shear rates it has no fluid to
+    show are NaN, which the TSS, the ANOVA's means and the discovery's chi2 leave out."""
     voxel_cm = voxel_m * 100.0
     gamma = shear_rate_map(velocity_cm_s, roi, voxel_cm, convention)
     bottom = bottom_layer(roi)
     rows = []
+    nan = float("nan")
     for d, t in enumerate(times_s):
         r, v = roi[d], velocity_cm_s[d]
+        if not r.any():
+            rows.append({"source": source, "time_s": float(t), "segment": int(segment),
+                         "mean_velocity_cm_s": nan, "peak_velocity_cm_s": nan,
+                         "peak4_velocity_cm_s": nan, "flow_rate_ml_s": 0.0,
+                         "bottom_wall_shear_rate_s": nan, "max_shear_rate_s": nan,
+                         "samples": 0})
+            continue
         vals = v[r]
         mean = float(vals.mean())
         p5 = _peak5_index(r)
@@ -214,6 +225,12 @@ def scanner_metrics(images: dict[int, dict], voxel_m: float, times_s, source: st
     return rows
 
 
+def _finite_extreme(values: np.ndarray, extreme) -> float:
+    """The extreme of the finite values (dry dynamics are NaN); NaN when there are none."""
+    finite = values[np.isfinite(values)]
+    return float(extreme(finite)) if finite.size else float("nan")
+
+
 def contraction_summary(table, schedule) -> list[dict]:
     """Per source and segment: the mean bottom-wall shear rate during local contraction (the
     target occlusion of the segment > 0; SPEC 3: the ANOVA's response), its peak, and the
@@ -233,10 +250,10 @@ def contraction_summary(table, schedule) -> list[dict]:
                "samples_in_contraction": int(contracting.sum()),
                "mean_bottom_wall_shear_rate_contraction_s":
                    float(np.nanmean(gw[contracting])) if contracting.any() else float("nan"),
-               "peak_bottom_wall_shear_rate_s": float(np.nanmax(gw)),
+               "peak_bottom_wall_shear_rate_s": _finite_extreme(gw, np.max),
                "mean_bottom_wall_shear_rate_between_s":
                    float(np.nanmean(gw[~contracting])) if (~contracting).any() else float("nan"),
-               "peak_antegrade_cm_s": float(v[episode].max()) if episode.any() else float("nan"),
-               "peak_backflow_cm_s": float(v[episode].min()) if episode.any() else float("nan")}
+               "peak_antegrade_cm_s": _finite_extreme(v[episode], np.max),
+               "peak_backflow_cm_s": _finite_extreme(v[episode], np.min)}
         out.append(row)
     return out

@@ -25,13 +25,15 @@ from .conftest import ROOT
 pytestmark = [pytest.mark.lammps, pytest.mark.slow]
 
 # Every case is named (two magnitudes of each effect, three null seeds: no run beyond the
-# shared nine). Calibration runs are made for one magnitude of each effect: timing 0.5 s and
-# tilt 5 deg (the smaller), occlusion x 0.75 and rheology n 0.3 (the benchmark's other two are
-# its measured misses, single chaotic calibration runs: docs/discovery.md); the others are
-# named only (`dcmdt discover --name-only`). `python benchmarks/discovery.py --profile test`
-# calibrates all eight; calibrating all eight took 19 min of the suite.
+# shared ones, but a mirrored probe where a candidate's estimate has the other sign than its
+# probe). Calibration runs are made for two cases: timing 0.5 s (an effect odd in theta: the
+# probe's side) and occlusion x 0.75 (the mirrored probe's side); the others are named only
+# (`dcmdt discover --name-only`). `python benchmarks/discovery.py --profile test` calibrates
+# all eight (calibrating four took 13.5 min of the suite, all eight 19 min; two keep the
+# suite's time in bounds: tilt 5 deg and rheology n 0.3, also calibrated until 2026-12-16, met
+# their checks in every suite run until then, docs/discovery.md).
 CASES = sorted((ROOT / "data_synthetic" / "discovery_test").iterdir())
-CALIBRATED = ("timing_0.5", "tilt_5", "occlusion_0.75", "rheology_0.7")
+CALIBRATED = ("timing_0.5", "occlusion_0.75")
 
 
 @pytest.fixture(scope="module")

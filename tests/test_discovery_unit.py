@@ -204,3 +204,25 @@ def test_calibration_checks_apply_each_criterion():
     assert calibration_checks({**good, "calibrated": False}) is None
     wrong = calibration_checks({**good, "named": "rheology", "theta": 5.0})  # the truth's value
     assert not wrong["right_effect"] and not wrong["met"]
+
+
+def test_a_dry_slice_is_observed_as_no_fluid():
+    """A slice a tilt drains (empty ROI in every dynamic) is observed as what it is: wetted
+    area 0, no velocity or wall shear to compare (NaN, left out of the chi2 as nan_to_num
+    leaves them); the wet slice's observables are unchanged by its neighbour's dryness."""
+    rng = np.random.default_rng(5)
+    shape = (4, 6, 6)
+    roi_wet = np.zeros(shape, dtype=bool)
+    roi_wet[:, 2:5, 1:5] = True
+    v = np.where(roi_wet, rng.normal(size=shape), np.nan)
+    dry = np.zeros(shape, dtype=bool)
+    times = np.arange(4) * 2.0 + 1.0
+    both = discovery._observables({2: v, 10: np.full(shape, np.nan)}, {2: roi_wet, 10: dry},
+                                  4e-3, times)
+    alone = discovery._observables({2: v}, {2: roi_wet}, 4e-3, times)
+    assert np.all(both["wetted_area_cm2"][1] == 0.0)
+    assert np.all(np.isnan(both["mean_velocity_cm_s"][1]))
+    assert np.all(np.isnan(both["bottom_wall_shear_rate_s"][1]))
+    for k in discovery.OBSERVABLES:
+        np.testing.assert_array_equal(both[k][0], alone[k][0])
+    assert both["wetted_area_cm2"][0, 0] == pytest.approx(12 * 0.4 ** 2)

@@ -160,6 +160,32 @@ def test_data_set_round_trip(tmp_path):
     np.testing.assert_allclose(v[im["roi"]], im["velocity_cm_s"][im["roi"]])
 
 
+def test_a_dry_slice_is_a_measurement(tmp_path):
+    """A slice the fluid has left (a tilted lumen drains the highest segment) has an empty ROI
+    in some dynamics: it loads, and its metrics say what a scanner saw: no flow (0 ml/s, 0
+    samples), no velocity or shear to read (NaN), which the TSS leaves out; the wet
+    dynamics' metrics are those of the same maps unchanged."""
+    from dcmdt.stats import tss
+    out, im = _write_set(tmp_path)
+    roi = im["roi"].copy()
+    roi[1] = False                                      # dynamic 1 dry
+    v = np.where(roi, im["velocity_cm_s"], np.nan).astype(np.float32)
+    _rewrite_slice(out, "slice_seg06.npz", velocity_cm_s=v, roi=roi)
+    ds = measured.load(out)
+    sl = ds.slices[6]
+    rows = metrics.map_metrics(sl.velocity_cm_s, sl.roi, ds.voxel_m, ds.dynamic_times_s, 6, "m")
+    wet = metrics.map_metrics(im["velocity_cm_s"].astype(float), im["roi"], ds.voxel_m,
+                              ds.dynamic_times_s, 6, "m")
+    assert rows[1]["samples"] == 0 and rows[1]["flow_rate_ml_s"] == 0.0
+    for k in ("mean_velocity_cm_s", "peak_velocity_cm_s", "bottom_wall_shear_rate_s"):
+        assert np.isnan(rows[1][k])
+    for d in (0, 2):
+        assert rows[d] == wet[d]
+    model = np.array([r["mean_velocity_cm_s"] for r in wet])
+    meas = np.array([r["mean_velocity_cm_s"] for r in rows])
+    assert tss(model, meas) == pytest.approx(0.0, abs=1e-12)   # the dry dynamic left out
+
+
 def _rewrite_manifest(out, change):
     m = json.loads((out / "manifest.json").read_text())
     change(m)

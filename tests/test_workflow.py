@@ -90,6 +90,21 @@ def test_report_and_metrics_complete(workflow_run):
     assert len(list((ROOT / "results/test/benchmarks").glob("simulate_twin_*.tsv"))) == 8
 
 
+def test_fast_wave_drives_stronger_backflow(workflow_run):
+    """The physics the quick profile's flow benchmark checks at segment 6
+    (benchmarks/flow_quick.py), here at the `test` profile's slices 1 and 2 of every fluid and
+    fill: a wave that contracts a segment faster (fast, 0.8 cm/s against 0.4 cm/s) displaces
+    its fluid faster, so the peak backflow of the local contraction episode is stronger
+    (golden: fast 0.23-0.75 cm/s against slow 0.06-0.22 cm/s, at least 2x at every point)."""
+    vm = json.loads((ROOT / "reports/test/validation_metrics.json").read_text())
+    by = {(r["speed"], r["fluid"], r["fill"], r["segment"]): r["peak_backflow_cm_s"]
+          for r in vm["conditions"]}
+    pairs = [(by[("fast", *k[1:])], v) for k, v in by.items() if k[0] == "slow"]
+    assert len(pairs) == 8
+    for fast, slow in pairs:
+        assert fast < 0 and slow < 0 and abs(fast) > abs(slow), (fast, slow)
+
+
 def test_regression_against_golden(workflow_run):
     new = json.loads((ROOT / "reports/test/validation_metrics.json").read_text())
     golden = json.loads((ROOT / "tests/golden/test/validation_metrics.json").read_text())
