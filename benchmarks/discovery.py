@@ -8,8 +8,8 @@ parameter errors, TSS before/after, simulator runs and wall time (issue 6).
 The data sets: data_synthetic/make_discovery_cases.py (four effects at two magnitudes, three
 null seeds). Every effect is calibrated unless `--name-only` lists it; `calibrations` counts
 those that met dcmdt.discovery_bench.calibration_checks (theta within its tolerance, the TSS's
-excess over the noise floor and the held-out chi2 at least halved) and those whose TSS itself
-halved.
+excess over the noise floor and the held-out chi2's excess over its noise level at least
+halved) and those whose TSS itself halved.
 
 Prints JSON; writes reports/<profile>/discovery_benchmark.json and .html (the confusion table).
 """
@@ -77,7 +77,8 @@ def main() -> None:
         f"<p>{result['correct']} of {result['total']} named correctly; false-discovery rate on "
         f"{result['null_cases']} null cases: {result['false_discovery_rate']}; "
         f"{result['wall_seconds']} s. Calibrations meeting their tolerance with the gap closed "
-        f"(TSS excess over the noise floor and held-out χ² halved): {cal['met']} of "
+        f"(the TSS's excess over the noise floor and the held-out χ²'s over its noise level, "
+        f"n × φ, halved): {cal['met']} of "
         f"{cal['checked']}; TSS itself halved: {cal['tss_halved']} of {cal['checked']}.</p>"
         "<h2>Confusion table (rows: true effect, columns: named effect)</h2><table border=1>"
         "<tr><th></th>" + "".join(f"<th>{html.escape(n)}</th>" for n in labels) + "</tr>"

@@ -627,20 +627,21 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
     bounds = {k: c.bounds for k, c in cands.items()}
     sel = select(r, signatures, bounds, dc["bic_threshold"], dc["confound_chi2"], snr,
                  dc["signature_snr_min"], deattenuate)
-    # A candidate that could be named with theta on the other side of the baseline than its
-    # probe is re-scored, before anything is named, with a signature run at the mirrored
-    # probe: a response that is not odd in theta (a contracted lumen's area goes as
-    # (1 - occlusion)^2) is mis-scaled and mis-shaped by the one-sided signature, which then
-    # loses to a wrong candidate (measured at the quick profile: occlusion x 0.75 named
-    # rheology, docs/discovery.md). Repeated until no candidate that passes is left to mirror.
+    # A candidate in contention (one of the two best, with evidence: delta BIC > 0) whose theta
+    # lies on the other side of the baseline than its probe is re-scored, before anything is
+    # named, with a signature run at the mirrored probe: a response that is not odd in theta
+    # (a contracted lumen's area goes as (1 - occlusion)^2) is mis-scaled and mis-shaped by the
+    # one-sided signature, which then loses to a wrong candidate (measured at the quick
+    # profile: occlusion x 0.75 ranked second, delta BIC 8.0, behind the power law's 33.6;
+    # docs/discovery.md). Repeated until no such candidate is left; the two best only, so that
+    # a null data set's also-rans cost no runs.
     mirrored: dict[str, dict] = {}
     mirrored_obs: dict[str, dict[str, Observed]] = {}
     while True:
-        todo = [k for k in sel["ranking"] if k not in mirrored and not cands[k].scanner
+        todo = [k for k in sel["ranking"][:2] if k not in mirrored and not cands[k].scanner
                 and _mirror_of(cands[k]) != 0.0
                 and sel["scores"][k]["theta_least_squares"] * cands[k].probe < 0
-                and sel["scores"][k]["resolved"]
-                and sel["scores"][k]["delta_bic"] >= sel["scores"][k]["bic_threshold"]]
+                and sel["scores"][k]["resolved"] and sel["scores"][k]["delta_bic"] > 0]
         if not todo:
             break
         for name in todo:
@@ -802,6 +803,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         "tss_noise_floor_total": round(sum(tss_floor.values()), 6),
         "chi2_before_held_out": round(sum(s["chi2_before"] for s in per_segment), 3),
         "chi2_after_held_out": round(sum(s["chi2_after"] for s in per_segment), 3),
+        "n_held_out": sum(s["n_held_out"] for s in per_segment),
         "per_segment": per_segment, "disagreement": dis,
         "conditions": [st.name for st in states],
         "sigma": {st.name: {k: round(float(np.nanmean(st.sigma[k])), 6) for k in OBSERVABLES}

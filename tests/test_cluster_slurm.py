@@ -8,9 +8,9 @@ metrics equal the local run's (tests/golden/test, the local workflow's outputs, 
 regression check's tolerances); a job that fails on the cluster is reported with its log and
 the re-run recomputes nothing that finished; a profile asking for more tasks than the node has,
 or naming no partition on a cluster that requires one, stops before anything is submitted with
-what to set. Two of the eight twin runs are simulated through sbatch and srun; the other six are
-the local workflow's (tests/test_workflow.py, run before this module), so the comparison with
-the golden file also checks that a run made under SLURM equals the local one.
+what to set. One of the eight twin runs is simulated through sbatch and srun; the other seven
+are the local workflow's (tests/test_workflow.py, run before this module), so the comparison
+with the golden file also checks that a run made under SLURM equals the local one.
 """
 from __future__ import annotations
 
@@ -36,7 +36,12 @@ SCRIPT = ROOT / "workflow/cluster/slurm-local"
 PROFILE = ["--profile", "workflow/profiles/slurm", "--slurm-init-seconds-before-status-checks", "5"]
 # Twin runs simulated through sbatch + srun here; the others are taken from the local workflow's
 # finished runs when tests/test_workflow.py made them in this session (it runs first: conftest).
-RESIMULATED = ("fast_LOVIS_fill0.6", "slow_HIVIS_fill0.8")
+# One run is enough to show that srun launches the simulation and that its result equals the
+# local one (two, until 2026-12-16: a minute more of the suite for the same check).
+RESIMULATED = ("fast_LOVIS_fill0.6",)
+# The channel sweep's finished run of the failed-job test, taken from the local channel sweep
+# when tests/test_channel_lammps.py made it in this session (else simulated here)
+CHANNEL_DONE = "results/test/channel/nu1.0e-04_L0.81_V10_old"
 
 
 @pytest.fixture(scope="module")
@@ -67,6 +72,8 @@ def repo(cluster, tmp_path_factory):
                 dest = work / "results/test/twin_runs"
                 shutil.copytree(local / marker.stem, dest / marker.stem)
                 shutil.copy2(marker, dest / marker.name)
+    if (ROOT / CHANNEL_DONE / "channel_metrics.json").exists():
+        shutil.copytree(ROOT / CHANNEL_DONE, work / CHANNEL_DONE)
     return work
 
 
@@ -102,9 +109,10 @@ def test_outputs_equal_the_local_run(slurm_run, repo):
 
 
 def test_a_failed_job_is_reported_and_the_rerun_keeps_what_finished(slurm_run, repo):
-    """The channel sweep with an unstable run (nu = 1e-6 m^2/s at 1 mm spacing): the failure
-    names the rule and its log and the simulation's own message; dropping the run, the
-    re-run does not recompute the finished one."""
+    """The channel sweep with an unstable run (nu = 1e-6 m^2/s at 1 mm spacing) beside a
+    finished one (the local sweep's, copied in): the failure names the rule and its log and
+    the simulation's own message, the finished run is left as it was; dropping the unstable
+    run, the re-run does not recompute the finished one."""
     bad = ["--keep-going", "channel", "--config", "profile=test",
            "channel={sweep: {runs: [{}, {nu_m2_s: 1.0e-6}]}}"]
     first = _snakemake(repo, *bad, timeout=1200)
@@ -113,7 +121,7 @@ def test_a_failed_job_is_reported_and_the_rerun_keeps_what_finished(slurm_run, r
     assert "Error in rule channel_run" in out and "nu1.0e-06" in out
     log = repo / "logs/test/channel/nu1.0e-06_L0.81_V10_old.log"
     assert "simulation stopped" in log.read_text()
-    done = repo / "results/test/channel/nu1.0e-04_L0.81_V10_old/channel_metrics.json"
+    done = repo / CHANNEL_DONE / "channel_metrics.json"
     stamp = done.stat().st_mtime
     again = _snakemake(repo, "channel", "--config", "profile=test",
                        "channel={sweep: {runs: [{}]}}", timeout=1200)

@@ -188,17 +188,24 @@ def test_signature_seeds_beyond_the_replicates_are_refused_at_load():
 def test_calibration_checks_apply_each_criterion():
     """dcmdt.discovery_bench.calibration_checks on rows built by hand: a calibration is met
     only with theta within the tolerance, the TSS's excess over the floor halved (or the floor
-    reached) and the held-out chi2 halved; the TSS itself halved is reported beside them."""
+    reached) and the held-out chi2's excess over its noise level (n x phi) halved (or that
+    level reached); the TSS and chi2 themselves halved are reported beside them."""
     from dcmdt.discovery_bench import TOLERANCE, calibration_checks
     good = {"calibrated": True, "named": "tilt_deg", "true_effect": "tilt_deg", "true_theta": 5.0,
             "theta": 5.0 + 0.9 * TOLERANCE["tilt_deg"],
             "tss_before": 1.0, "tss_after": 0.54, "tss_noise_floor": 0.1,
-            "chi2_before_held_out": 100.0, "chi2_after_held_out": 50.0}
+            "chi2_before_held_out": 100.0, "chi2_after_held_out": 60.0,
+            "n_held_out": 10, "dispersion": 2.0}                     # noise level 20
     c = calibration_checks(good)
     assert c["met"] and not c["tss_halved"]                 # excess 0.9 -> 0.44: halved
+    assert c["chi2_noise_level"] == 20.0 and not c["chi2_halved"]   # excess 80 -> 40: halved
     assert calibration_checks({**good, "tss_after": 0.56})["met"] is False
     assert calibration_checks({**good, "tss_after": 0.09, "tss_before": 0.095})["met"]  # floor
-    assert calibration_checks({**good, "chi2_after_held_out": 50.1})["met"] is False
+    assert calibration_checks({**good, "chi2_after_held_out": 60.1})["met"] is False
+    assert calibration_checks({**good, "chi2_before_held_out": 30.0,              # at its level
+                               "chi2_after_held_out": 19.0})["met"]
+    assert calibration_checks({**good, "chi2_after_held_out": 50.0})["chi2_halved"]
+    assert calibration_checks({**good, "dispersion": None})["met"] is False   # no level known
     assert calibration_checks({**good, "theta": 5.0 + 1.1 * TOLERANCE["tilt_deg"]})["met"] is False
     assert calibration_checks({**good, "tss_after": 0.5})["tss_halved"]
     assert calibration_checks({**good, "calibrated": False}) is None
