@@ -88,8 +88,17 @@ class Candidate:
 
 
 def candidates(cfg: dict) -> list[Candidate]:
-    return [Candidate(name, float(c["probe"]), (float(c["bounds"][0]), float(c["bounds"][1])))
-            for name, c in cfg["discovery"]["candidates"].items()]
+    """The library with the bounds the twin can run: a timing offset cannot start the wave
+    before the settling phase ends (>= -motility.start_s; the config's check), so at the
+    default start 0 it is one-sided and has no mirror (measured: the tilt 10 deg case at the
+    quick profile stopped on a mirrored -0.5 s run)."""
+    out = []
+    for name, c in cfg["discovery"]["candidates"].items():
+        lo, hi = float(c["bounds"][0]), float(c["bounds"][1])
+        if name == "timing_offset_s":
+            lo = max(lo, -float(cfg["motility"]["start_s"]))
+        out.append(Candidate(name, float(c["probe"]), (lo, hi)))
+    return out
 
 
 def condition_overrides(condition: dict, cfg: dict) -> dict:
@@ -603,18 +612,30 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
     # A weak signature (signal-to-noise below signature_snr_refine) is refined: probe runs at
     # the seeds of the first replicates, each paired with its no-effect run (common random
     # numbers), average its noise down by the number of pairs
+    def probe_runs(wanted: dict[str, float], first: int, last: int) -> dict[str, dict]:
+        """Signature runs of each candidate at its value (the probe or its mirror), at the pair
+        seeds first..last-1 (0: the baseline's), all of a condition made side by side:
+        candidate -> condition -> the observed runs in seed order."""
+        out = {w: {} for w in wanted}
+        for st in states:
+            named = {(w, _probe_run(cands[w], m) + (f"_with_{rn}" if j else "")):
+                     (cands[w].effects(m, st.sim.eta_newtonian, gamma_ref, st.sim.segments), seed)
+                     for w, m in wanted.items()
+                     for j, (rn, seed) in enumerate(zip(["baseline"] + _replicate_runs(pairs),
+                                                        st.pair_seeds)) if first <= j < last}
+            dirs = st.sim.run({n: v for (_, n), v in named.items()})
+            for w, n in named:
+                out[w].setdefault(st.name, []).append(observe_twin(dirs[n], st.protocol))
+        return out
+
     weak = [name for name, v in snr.items() if v < dc["signature_snr_refine"]] if pairs > 1 else []
     if weak:
         log(f"dcmdt discover: refining the weak signatures "
             f"{', '.join(f'{w} (signal-to-noise {snr[w]:.2f})' for w in weak)}: {pairs} seeds each")
         first_snr = {w: round(snr[w], 3) for w in weak}
-        for st in states:
-            extra = {f"{_probe_run(cands[w])}_with_{rn}": (w, cands[w].effects(
-                cands[w].probe, st.sim.eta_newtonian, gamma_ref, st.sim.segments), seed)
-                for w in weak for rn, seed in zip(_replicate_runs(pairs), st.pair_seeds[1:])}
-            dirs = st.sim.run({n: (eff, seed) for n, (_, eff, seed) in extra.items()})
-            for n, (w, _, _) in extra.items():
-                st.sig_runs[w].append(observe_twin(dirs[n], st.protocol))
+        for w, by_condition in probe_runs({w: cands[w].probe for w in weak}, 1, pairs).items():
+            for st in states:
+                st.sig_runs[w] += by_condition[st.name]
         snr.update({name: snr_of(runs_of(name), cands[name].probe) for name in weak})
     else:
         first_snr = {}
@@ -646,22 +667,23 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
             break
         for name in todo:
             c, m = cands[name], _mirror_of(cands[name])
-            tag = _probe_run(c, m)
             try:
-                obs_m = {st.name: observe_twin(st.sim.run({tag: (c.effects(
-                    m, st.sim.eta_newtonian, gamma_ref, st.sim.segments), st.sim.seed)})[tag],
-                    st.protocol) for st in states}
+                runs_m = probe_runs({name: m}, 0, 1)[name]
+                v = snr_of(runs_m, m)
+                seeds = 1
+                if v < dc["signature_snr_refine"] and pairs > 1:    # refined as any signature
+                    for k, more in probe_runs({name: m}, 1, pairs)[name].items():
+                        runs_m[k] = runs_m[k] + more
+                    v, seeds = snr_of(runs_m, m), pairs
             except SimulationUnstable as exc:
                 mirrored[name] = {"probe": m, "unstable": str(exc)}
                 continue
-            runs_m = {k: [o] for k, o in obs_m.items()}
-            v = snr_of(runs_m, m)
-            mirrored[name] = {"probe": m, "signature_snr": round(v, 3),
+            mirrored[name] = {"probe": m, "signature_snr": round(v, 3), "seeds": seeds,
                               "signature_snr_probe": round(snr[name], 3),
                               "delta_bic_probe": sel["scores"][name]["delta_bic"]}
             log(f"dcmdt discover: {name} re-scored with its probe mirrored to {m:+g} "
-                f"(theta on the data's side; signal-to-noise {v:.2f})")
-            mirrored_obs[name] = obs_m
+                f"(theta on the data's side; signal-to-noise {v:.2f}, {seeds} seed(s))")
+            mirrored_obs[name] = {k: runs[0] for k, runs in runs_m.items()}
             signatures[name], snr[name] = run_signature(runs_m, m), v
             deattenuate.pop(name, None)
             if v > 1.0:

@@ -2,8 +2,10 @@
 data_synthetic/discovery_test/<case>/ were made by `dcmdt synth` (test profile, fast wave,
 LOVIS, fill 0.6, 8 s, slices 1-3, 0.5 s dynamics; seeds and effects in each truth.json).
 
-All cases share one simulation directory: the baseline, the replicate and the seven signature
-runs are made once, then each named effect costs one or two calibration runs. The truth is
+All cases share one simulation directory: the baseline, the three replicates, the seven
+signature runs and their refinements are made once (and a mirrored probe where a candidate in
+contention has theta of the other sign than its probe), then each calibrated effect costs one
+or two calibration runs. The truth is
 read only to score (dcmdt.discovery_bench); the discovery never sees it.
 
 Measured (docs/discovery.md): every effect is named and every null case answers none. The
@@ -26,14 +28,14 @@ pytestmark = [pytest.mark.lammps, pytest.mark.slow]
 
 # Every case is named (two magnitudes of each effect, three null seeds: no run beyond the
 # shared ones, but a mirrored probe where a candidate's estimate has the other sign than its
-# probe). Calibration runs are made for two cases: timing 0.5 s (an effect odd in theta: the
-# probe's side) and occlusion x 0.75 (the mirrored probe's side); the others are named only
+# probe). Calibration runs are made for three cases: timing 0.5 s and tilt 5 deg (the probe's
+# side) and occlusion x 0.75 (the mirrored probe's side); the others are named only
 # (`dcmdt discover --name-only`). `python benchmarks/discovery.py --profile test` calibrates
-# all eight (calibrating four took 13.5 min of the suite, all eight 19 min; two keep the
-# suite's time in bounds: tilt 5 deg and rheology n 0.3, also calibrated until 2026-12-16, met
-# their checks in every suite run until then, docs/discovery.md).
+# all eight (calibrating four took 13.5 min of the suite, all eight 19 min; rheology n 0.3,
+# also calibrated until 2026-12-16 and met its checks in every suite run until then, is left
+# to the benchmark to keep the suite's time in bounds: docs/discovery.md).
 CASES = sorted((ROOT / "data_synthetic" / "discovery_test").iterdir())
-CALIBRATED = ("timing_0.5", "occlusion_0.75")
+CALIBRATED = ("timing_0.5", "tilt_5", "occlusion_0.75")
 
 
 @pytest.fixture(scope="module")

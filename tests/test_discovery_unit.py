@@ -95,18 +95,25 @@ def test_parabola_minimum_of_an_exact_parabola():
 
 
 def test_every_candidate_is_a_valid_twin_extension():
-    """Each candidate at its probe and at both bounds is a config the engine accepts, and the
+    """Each candidate at its probe, its mirror and both bounds is a config the engine accepts
+    and resolves (a timing offset below -motility.start_s is refused there: the library's
+    lower bound follows it, so the default start 0 leaves the timing offset no mirror), and the
     rheology family passes through the Newtonian viscosity at the reference shear rate."""
+    from dcmdt.config import merge_overrides, resolve
     cfg = load_config("test")
     for c in discovery.candidates(cfg):
-        for theta in (c.probe, *c.bounds):
+        for theta in (c.probe, discovery._mirror_of(c), *c.bounds):
             over: dict = {}
             for item in c.effects(theta, 0.026, 27.0, 10):
-                from dcmdt.config import merge_overrides
                 over = merge_overrides(over, effect_override(item))
             if c.name == "rheology" and theta == 0:
                 continue                             # n = 1: the Newtonian baseline itself
-            load_config("test", over)
+            resolve(load_config("test", over))
+    timing = next(c for c in discovery.candidates(cfg) if c.name == "timing_offset_s")
+    assert timing.bounds[0] == 0.0 and discovery._mirror_of(timing) == 0.0
+    late = next(c for c in discovery.candidates(load_config("test", {"motility": {"start_s": 2.0}}))
+                if c.name == "timing_offset_s")
+    assert late.bounds[0] == -2.0 and discovery._mirror_of(late) == -0.5
     rh = next(c for c in discovery.candidates(cfg) if c.name == "rheology")
     p = rh.parameters(0.13, 0.026, 27.0)
     assert p["rheology.n"] == pytest.approx(0.87)
