@@ -439,13 +439,14 @@ def disagreement(meas: Observed, base: Observed, sigma: dict, segs: list[int], t
             if not m.any():
                 continue
             for k in OBSERVABLES:
-                z = (meas.values[k][i, m] - base.values[k][i, m]) / sigma[k][i, m]
+                res = meas.values[k][i, m] - base.values[k][i, m]   # NaN where a slice is dry
+                z = res / sigma[k][i, m]
                 dof = int(np.isfinite(z).sum())
                 c = float(np.nansum(z ** 2))
                 rows.append({"condition": condition, "segment": seg, "phase": ph,
                              "observable": k, "region": "slice", "n": dof,
-                             "mean_residual": round(float(np.nanmean(meas.values[k][i, m]
-                                                                     - base.values[k][i, m])), 5),
+                             "mean_residual": round(float(np.nanmean(res)), 5)
+                             if np.isfinite(res).any() else None,
                              "chi2_per_dof": round(c / max(dof, 1), 3),
                              "flagged": bool(dof and chi2_dist.sf(c, dof) < 0.01)})
             # regions of the slice: the velocity residual in the bottom-wall layer, the lower and
@@ -453,7 +454,9 @@ def disagreement(meas: Observed, base: Observed, sigma: dict, segs: list[int], t
             both = meas.roi[seg][m] & base.roi[seg][m]
             diff = np.where(both, meas.velocity[seg][m] - base.velocity[seg][m], np.nan)
             rows_idx = np.arange(both.shape[-2])[None, :, None]
-            centre = np.nanmean(np.where(both, rows_idx, np.nan), axis=(1, 2), keepdims=True)
+            wet = both.sum(axis=(1, 2), keepdims=True)
+            centre = np.where(wet > 0, (rows_idx * both).sum(axis=(1, 2), keepdims=True)
+                              / np.maximum(wet, 1), np.nan)      # NaN: no voxel wet in both
             regions = {"bottom_wall_layer": metrics.bottom_layer(both),
                        "lower_half": both & (rows_idx >= centre),
                        "upper_half": both & (rows_idx < centre)}

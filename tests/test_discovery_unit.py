@@ -240,3 +240,32 @@ def test_a_dry_slice_is_observed_as_no_fluid():
     for k in discovery.OBSERVABLES:
         np.testing.assert_array_equal(both[k][0], alone[k][0])
     assert both["wetted_area_cm2"][0, 0] == pytest.approx(12 * 0.4 ** 2)
+
+
+def test_a_dry_slice_is_flagged_by_its_wetted_area(monkeypatch):
+    """The disagreement map of a measured slice that ran dry against a wet twin: the wetted
+    area is flagged (the twin has fluid where the scanner saw none), the velocities have
+    nothing to compare (n 0, no residual) and nothing warns of an empty mean."""
+    import warnings
+    shape = (4, 6, 6)
+    roi = np.zeros(shape, dtype=bool)
+    roi[:, 2:5, 1:5] = True
+    v = np.where(roi, 1.0, np.nan)
+    dry_v, dry = np.full(shape, np.nan), np.zeros(shape, dtype=bool)
+    times = np.arange(4) * 2.0 + 1.0
+    meas = discovery.Observed(discovery._observables({10: dry_v}, {10: dry}, 4e-3, times),
+                              {10: dry_v}, {10: dry})
+    base = discovery.Observed(discovery._observables({10: v}, {10: roi}, 4e-3, times),
+                              {10: v}, {10: roi})
+    sigma = {k: np.full((1, 4), 0.1) for k in discovery.OBSERVABLES}
+    monkeypatch.setattr(discovery, "_phase_of", lambda schedule, seg, t: "during")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        rows = discovery.disagreement(meas, base, sigma, [10], times, None, "c")
+    by = {(r["observable"], r["region"]): r for r in rows}
+    area = by[("wetted_area_cm2", "slice")]
+    assert area["flagged"] and area["n"] == 4
+    assert area["mean_residual"] == pytest.approx(-12 * 0.4 ** 2)
+    for key, r in by.items():
+        if key[0] != "wetted_area_cm2":
+            assert r["n"] == 0 and r["mean_residual"] is None and not r["flagged"], key
