@@ -708,11 +708,11 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
             calibration.append({"theta": theta, "chi2": sel["scores"][effect]["chi2"],
                                 "source": "linear estimate (named only: no calibration run)"})
         else:
-            def real(th: float, tag: str | None = None) -> tuple[float, dict]:
+            def real(th: float) -> tuple[float, dict]:
                 """chi2 of a real run at th; an unstable run (e.g. an occlusion the membrane
                 cannot hold) is recorded and scores infinity."""
                 obs = {}
-                tag = tag or f"calibrate_{effect}_{th:+.5f}"
+                tag = f"calibrate_{effect}_{th:+.5f}"
                 try:
                     for st in states:
                         d = st.sim.run({tag: (c.effects(th, st.sim.eta_newtonian, gamma_ref,
@@ -730,7 +730,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                 return float(rr @ rr)
             # the signature run is the calibration's first point: the mirrored one where the
             # selection re-scored the effect on the data's side (a -0.25 occlusion truth was
-            # estimated at -0.12 from the +0.25 probe, at -0.23 from the mirrored one)
+            # estimated at -0.12 from the +0.25 probe, at -0.28 from the mirrored one)
             if effect in mirrored_obs:
                 probe, probe_obs = mirrored[effect]["probe"], mirrored_obs[effect]
                 source = "simulator (the mirrored signature run)"
