@@ -65,8 +65,11 @@ def test_discovery_names_the_hidden_effect(scored, case):
 @pytest.mark.parametrize("case", CALIBRATED)
 def test_calibration_meets_its_tolerance_and_closes_the_gap(scored, case):
     """theta within dcmdt.discovery_bench.TOLERANCE, the TSS's excess over the noise floor
-    halved (or the floor reached), the held-out chi2 halved."""
-    assert scored[case]["calibration_checks"]["met"], scored[case]
+    halved (or the floor reached), the held-out chi2's excess over its noise level halved (the
+    benchmark's `met`), and here the held-out chi2 itself halved as well (measured: timing 716
+    -> 46, tilt 10491 -> 58, occlusion 210 -> 59)."""
+    c = scored[case]["calibration_checks"]
+    assert c["met"] and c["chi2_halved"], scored[case]
 
 
 def test_twin_observations_are_cached_exactly(scored, discovery_dir, tmp_path):
