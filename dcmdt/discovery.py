@@ -612,9 +612,6 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         return float(k * probe ** 2 * (s @ s) / r.size)
     runs_of = lambda name: {st.name: st.sig_runs[name] for st in states}
     snr = {name: snr_of(runs_of(name), c.probe) for name, c in cands.items() if not c.scanner}
-    # A weak signature (signal-to-noise below signature_snr_refine) is refined: probe runs at
-    # the seeds of the first replicates, each paired with its no-effect run (common random
-    # numbers), average its noise down by the number of pairs
     def probe_runs(wanted: dict[str, float], first: int, last: int) -> dict[str, dict]:
         """Signature runs of each candidate at its value (the probe or its mirror), at the pair
         seeds first..last-1 (0: the baseline's), all of a condition made side by side:
@@ -631,6 +628,9 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                 out[w].setdefault(st.name, []).append(observe_twin(dirs[n], st.protocol))
         return out
 
+    # A weak signature (signal-to-noise below signature_snr_refine) is refined: probe runs at
+    # the seeds of the first replicates, each paired with its no-effect run (common random
+    # numbers), average its noise down by the number of pairs
     weak = [name for name, v in snr.items() if v < dc["signature_snr_refine"]] if pairs > 1 else []
     if weak:
         log(f"dcmdt discover: refining the weak signatures "
