@@ -44,6 +44,8 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--name-only", nargs="*", default=[], metavar="CASE",
                     help="cases named without calibration runs (`dcmdt discover --name-only`)")
+    ap.add_argument("--candidates", default=None, metavar="NAME,NAME",
+                    help="only these candidates (`dcmdt discover --candidates`; default all)")
     args = ap.parse_args()
     cases = args.cases or sorted((ROOT / "data_synthetic" / f"discovery_{args.profile}").iterdir())
     out = args.out or ROOT / "results" / args.profile / "discovery_bench"
@@ -52,10 +54,12 @@ def main() -> None:
     if unknown:
         ap.error(f"--name-only {' '.join(unknown)}: not among the cases "
                  f"({', '.join(c.name for c in cases)})")
+    library = tuple(args.candidates.split(",")) if args.candidates else None
     result = score(cases, args.profile, out, out / "runs",
                    log=lambda m: print(m, file=sys.stderr, flush=True),
-                   name_only=frozenset(args.name_only))
+                   name_only=frozenset(args.name_only), library=library)
     result.update(benchmark="discovery", profile=args.profile, name_only=sorted(args.name_only),
+                  library=list(library) if library else "all",
                   wall_seconds=round(time.time() - t0, 1))
     rep = ROOT / "reports" / args.profile
     write_json(rep / "discovery_benchmark.json", result)

@@ -99,6 +99,14 @@ def _import_dicom(args) -> int:
     return 0
 
 
+def _names(text: str) -> tuple[str, ...]:
+    values = tuple(v.strip() for v in text.split(",") if v.strip())
+    if not values or len(set(values)) != len(values):
+        raise argparse.ArgumentTypeError(f"value {text!r}; allowed: distinct candidate names, "
+                                         "comma-separated, e.g. timing_offset_s,tilt_deg")
+    return values
+
+
 def _pockets(text: str) -> tuple[int, ...]:
     try:
         values = tuple(int(v) for v in text.split(",") if v.strip())
@@ -213,6 +221,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "reused, e.g. the signatures shared by data sets of one condition")
     dv.add_argument("--jobs", type=_ranks, default=None,
                     help="simulations side by side (default: 2, or 1 on one core)")
+    dv.add_argument("--candidates", type=_names, default=None, metavar="NAME,NAME",
+                    help="only these candidates of the config's library (default: all eight); "
+                         "each costs its signature runs")
     dv.add_argument("--name-only", action="store_true",
                     help="name the effect from the signature runs and stop: no calibration "
                          "run (the parameter is the linear estimate; 'after' is the baseline)")
@@ -334,7 +345,8 @@ def main(argv: list[str] | None = None) -> int:
                 v = discovery.discover(args.measured, args.profile, args.out, args.jobs,
                                        quiet=args.quiet,
                                        log=lambda m: print(m, file=sys.stderr, flush=True),
-                                       runs=args.runs, calibrate=not args.name_only)
+                                       runs=args.runs, calibrate=not args.name_only,
+                                       library=args.candidates)
             except measured.MeasuredDataError as exc:
                 print(f"dcmdt: error: {exc}", file=sys.stderr)
                 return 2

@@ -29,6 +29,7 @@ import math
 import os
 import threading
 import time
+from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -87,13 +88,22 @@ class Candidate:
                 "theta": round(t, 5)}
 
 
-def candidates(cfg: dict) -> list[Candidate]:
+def candidates(cfg: dict, library: Sequence[str] | None = None) -> list[Candidate]:
     """The library with the bounds the twin can run: a timing offset cannot start the wave
     before the settling phase ends (>= -motility.start_s; the config's check), so at the
     default start 0 it is one-sided and has no mirror (measured: the tilt 10 deg case at the
-    quick profile stopped on a mirrored -0.5 s run)."""
+    quick profile stopped on a mirrored -0.5 s run). `library`: only these candidates (each
+    costs its signature runs; the ones a user has ruled out need not be simulated)."""
+    known = cfg["discovery"]["candidates"]
+    if library is not None:
+        unknown = sorted(set(library) - set(known))
+        if unknown or not library:
+            raise ConfigError(f"argument --candidates has value {','.join(library)!r}; allowed: a "
+                              f"non-empty comma-separated subset of {', '.join(known)}")
     out = []
-    for name, c in cfg["discovery"]["candidates"].items():
+    for name, c in known.items():
+        if library is not None and name not in library:
+            continue
         lo, hi = float(c["bounds"][0]), float(c["bounds"][1])
         if name == "timing_offset_s":
             lo = max(lo, -float(cfg["motility"]["start_s"]))
@@ -512,20 +522,22 @@ def _condition_name(c: dict) -> str:
 
 def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
              quiet: bool = True, log=print, runs: Path | None = None,
-             calibrate: bool = True) -> dict:
+             calibrate: bool = True, library: Sequence[str] | None = None) -> dict:
     """`dcmdt discover`: the verdict (written to OUT/verdict.json with OUT/discovery.html).
     Simulations go to `runs` (default OUT/runs), one directory per condition; complete runs
     there are reused, so discoveries of several data sets of one condition share the baseline,
     replicate and signature runs. With `calibrate=False` (`--name-only`) the named effect keeps
     its linear estimate from the signature and no calibration run is made: the verdict then
-    rests on the shared runs per condition alone, and its "after" is the baseline."""
+    rests on the shared runs per condition alone, and its "after" is the baseline. `library`
+    (`--candidates`) restricts the candidates to those named (default: the config's eight); a
+    name outside the config's library is an error before any simulation."""
     t0 = time.time()
     out = Path(out)
     runs_root = Path(runs) if runs is not None else out / "runs"
     sets = load_data_sets(data)
     cfg = load_config(profile)
     dc = cfg["discovery"]
-    cands = {c.name: c for c in candidates(cfg)}
+    cands = {c.name: c for c in candidates(cfg, library)}
     gamma_ref = float(dc["rheology_reference_shear_s"])
     jobs = jobs or min(2, os.cpu_count() or 1)
     states: list[ConditionState] = []
@@ -819,6 +831,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         "n_observations_calibration": sel["n_observations"],
         "confounded_with": sel["confounded_with"], "warning": warning,
         "signature_cosine": sel["signature_cosine"], "mirrored_signatures": mirrored,
+        "library": list(cands),
         "calibration": calibration,
         "calibrated": effect != "none" and (cands[effect].scanner or calibrate),
         "tss_before": tss_before, "tss_after": tss_after,

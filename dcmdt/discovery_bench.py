@@ -92,16 +92,19 @@ def _excess_reduction(before: float, after: float, floor: float | None) -> float
 
 
 def score(cases: list[Path], profile: str, out: Path, runs: Path, log=print,
-          jobs: int = 2, name_only: frozenset[str] = frozenset()) -> dict:
+          jobs: int = 2, name_only: frozenset[str] = frozenset(),
+          library: tuple[str, ...] | None = None) -> dict:
     """Discover every case (sharing `runs`), score against the truth. The first case makes the
     shared runs (two at a time); the others then run side by side, one simulation each. Cases
-    named in `name_only` are named without calibration runs (`dcmdt discover --name-only`)."""
+    named in `name_only` are named without calibration runs (`dcmdt discover --name-only`);
+    `library` restricts the candidates (`dcmdt discover --candidates`)."""
     from concurrent.futures import ThreadPoolExecutor
 
     def verdict(case: Path, j: int) -> dict:
         try:
             return discovery.discover(case, profile, Path(out) / case.name, runs=runs, log=log,
-                                      jobs=j, calibrate=case.name not in name_only)
+                                      jobs=j, calibrate=case.name not in name_only,
+                                      library=library)
         except Exception as exc:        # one failed case is a result, not the end of the table
             return {"effect": "error", "error": f"{type(exc).__name__}: {exc}", "parameters": {},
                     "warning": None, "tss_before_total": 0.0, "tss_after_total": 0.0,

@@ -147,6 +147,29 @@ def test_malformed_data_set_is_rejected_naming_the_fault(tmp_path, damage, messa
     assert not (tmp_path / "out" / "runs").exists()          # stopped before any simulation
 
 
+@pytest.mark.parametrize("value, message", [
+    ("timing_offset_s,viscosity", "'timing_offset_s,viscosity'"),
+    ("tilt_deg,tilt_deg", "distinct candidate names"),
+])
+def test_an_unknown_candidate_is_rejected_before_any_simulation(tmp_path, value, message):
+    ds = ROOT / "data_synthetic" / "test" / "fast_LOVIS_fill0.6"
+    proc = run_cli("discover", "--measured", str(ds), "--profile", "test", "--candidates", value,
+                   "--out", str(tmp_path / "out"), check=False)
+    assert proc.returncode == 2
+    assert "--candidates" in proc.stderr and message in proc.stderr, proc.stderr
+    if "viscosity" in value:                                  # the allowed names are listed
+        assert "membrane_stiffness_scale" in proc.stderr
+    assert not (tmp_path / "out" / "runs").exists()
+
+
+def test_a_library_subset_keeps_the_configs_candidates_in_order():
+    cfg = load_config("test")
+    names = [c.name for c in discovery.candidates(cfg, ("tilt_deg", "rheology"))]
+    assert names == ["rheology", "tilt_deg"]
+    full = {c.name: c for c in discovery.candidates(cfg)}
+    assert all(c == full[c.name] for c in discovery.candidates(cfg, ("tilt_deg", "rheology")))
+
+
 def test_an_unresolved_signature_is_never_named():
     """A signature no stronger than the run-to-run noise (SNR below the minimum) is reported,
     not named, even where it happens to fit the residual."""
