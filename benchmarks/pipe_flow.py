@@ -4,6 +4,8 @@ Prints JSON.
 
     python benchmarks/pipe_flow.py --fluid LOVIS                       # quick profile, 4 mm
     python benchmarks/pipe_flow.py --fluid HIVIS --spacing 0.002 --rheology power_law
+    python benchmarks/pipe_flow.py --fluid LOVIS --spacing 0.002 --rheology power_law \
+        --length-rings 6                     # tests/test_rheology_lammps.py's flow, for LOVIS
 """
 from __future__ import annotations
 
@@ -26,6 +28,7 @@ def main() -> None:
     ap.add_argument("--spacing", type=float, default=None,
                     help="fluid spacing in m (default: the quick profile's 4 mm)")
     ap.add_argument("--relax-times", type=float, default=6.0)
+    ap.add_argument("--length-rings", type=int, default=8, help="pipe length in wall rings")
     ap.add_argument("--ranks", type=int, default=2)
     args = ap.parse_args()
     effects = effect_override(f"rheology={args.rheology}")
@@ -33,7 +36,8 @@ def main() -> None:
         p = resolve(load_config("quick", {"run": {"fluid": args.fluid}, **effects}))
     else:
         p, _ = pipe_params(args.fluid, args.spacing, effects)
-    r = pipe_flow(p, relax_times=args.relax_times, ranks=args.ranks)
+    r = pipe_flow(p, relax_times=args.relax_times, length_rings=args.length_rings,
+                  ranks=args.ranks)
     print(json.dumps({"benchmark": "pipe_flow", "spacing_m": p.numerics.fluid_spacing_m, **r},
                      indent=2))
 

@@ -21,8 +21,10 @@ from .trajectory import read_dump
 
 def kolmogorov_viscosity(p: SimulationParams, cells: int = 12, amplitude_m_s: float = 0.01,
                          spin_up_decay_times: float = 3.0, average_decay_times: float = 6.0,
-                         compression: float = 0.0, workdir: Path | None = None) -> dict:
-    """Effective viscosity of the fluid model of `p` from a steady Kolmogorov flow.
+                         compression: float = 0.0, workdir: Path | None = None,
+                         ranks: int = 1) -> dict:
+    """Effective viscosity of the fluid model of `p` from a steady Kolmogorov flow, on `ranks`
+    MPI ranks (their split changes only the round-off).
 
     A periodic box driven by the body force f_x = F sin(k z) reaches u_x = F / (nu k^2) sin(k z)
     (Navier-Stokes, exact). We spin up for `spin_up_decay_times` viscous times 1 / (nu k^2),
@@ -67,7 +69,7 @@ def kolmogorov_viscosity(p: SimulationParams, cells: int = 12, amplitude_m_s: fl
               f"run {spin}", f"run {avg}"]
     with tempfile.TemporaryDirectory(dir=workdir) as tmp:
         (Path(tmp) / "in.shear").write_text("\n".join(lines) + "\n")
-        out = subprocess.run(lammps_env.command("in.shear", "none", 1), cwd=tmp,
+        out = subprocess.run(lammps_env.command("in.shear", "none", ranks), cwd=tmp,
                              capture_output=True, text=True, env=lammps_env.environment(),
                              timeout=3600)
     rows = []

@@ -38,7 +38,11 @@ def fast_run(runs_dir):
                          "--ranks", "2")
 
 
+LAST = ("test_workflow.py", "test_discovery.py", "test_cluster_slurm.py")
+
+
 def pytest_collection_modifyitems(session, config, items):
-    """The SLURM module last: it reuses the twin runs that tests/test_workflow.py leaves in
-    results/test/ (tests/test_cluster_slurm.py)."""
-    items.sort(key=lambda item: item.path.name == "test_cluster_slurm.py")
+    """The workflow, then the discovery, then the SLURM module, after the others: the discovery
+    takes its baseline and the SLURM module seven of its eight twin runs from the runs that
+    tests/test_workflow.py leaves in results/test/ (where they are complete)."""
+    items.sort(key=lambda item: LAST.index(item.path.name) + 1 if item.path.name in LAST else 0)

@@ -2,10 +2,15 @@
 data_synthetic/discovery_test/<case>/ were made by `dcmdt synth` (test profile, fast wave,
 LOVIS, fill 0.6, 8 s, slices 1-3, 0.5 s dynamics; seeds and effects in each truth.json).
 
-All cases share one simulation directory: the baseline, the three replicates, the seven
-signature runs and their refinements are made once (and a mirrored probe where a candidate in
-contention has theta of the other sign than its probe), then each calibrated effect costs one
-or two calibration runs. The truth is
+The suite's library (`dcmdt discover --candidates`) is three of the four effects the cases hide
+(timing, occlusion, tilt) and the scanner's background offset (no run): nine of the eleven cases
+(the two rheology cases need the rheology candidate, and the library's other weak candidates
+cost two runs each and mirrored pairs: `python benchmarks/discovery.py --profile test` runs the
+whole library on all eleven; measured there: 11 of 11 named, none on the nulls;
+docs/discovery.md). All cases share one simulation directory: the baseline (the workflow's
+run of the same config, when tests/test_workflow.py left it), the three replicates, the three
+signature runs, and a mirrored probe where a candidate in contention has theta of the other
+sign than its probe; then the calibrated case costs one or two calibration runs. The truth is
 read only to score (dcmdt.discovery_bench); the discovery never sees it.
 
 Measured (docs/discovery.md): every effect is named and every null case answers none. The
@@ -20,7 +25,7 @@ from __future__ import annotations
 
 import pytest
 
-from dcmdt.discovery_bench import score
+from dcmdt.discovery_bench import score, truth_of
 
 from .conftest import ROOT
 
@@ -28,14 +33,23 @@ pytestmark = [pytest.mark.lammps, pytest.mark.slow]
 
 # Every case is named (two magnitudes of each effect, three null seeds: no run beyond the
 # shared ones, but a mirrored probe where a candidate's estimate has the other sign than its
-# probe). Calibration runs are made for three cases: timing 0.5 s and tilt 5 deg (the probe's
-# side) and occlusion x 0.75 (the mirrored probe's side); the others are named only
-# (`dcmdt discover --name-only`). `python benchmarks/discovery.py --profile test` calibrates
-# all eight (calibrating four took 13.5 min of the suite, all eight 19 min; rheology n 0.3,
-# also calibrated until 2026-12-16 and met its checks in every suite run until then, is left
-# to the benchmark to keep the suite's time in bounds: docs/discovery.md).
-CASES = sorted((ROOT / "data_synthetic" / "discovery_test").iterdir())
-CALIBRATED = ("timing_0.5", "tilt_5", "occlusion_0.75")
+# probe). Calibration runs are made for timing 0.5 s; the others are named only (`dcmdt
+# discover --name-only`). `python benchmarks/discovery.py --profile test` calibrates all eight
+# effect cases with the whole library (tilt 5 deg, occlusion x 0.75 and rheology n 0.3, also
+# calibrated here until 2026-12-16, met their checks in every suite run until then: they, the
+# rheology cases and five of the eight candidates left the suite to keep its time within CI's
+# on a machine three times slower than usual: docs/discovery.md).
+LIBRARY = ("timing_offset_s", "occlusion_scale", "tilt_deg", "mri_background_offset")
+CASES = [c for c in sorted((ROOT / "data_synthetic" / "discovery_test").iterdir())
+         if truth_of(c)["effect"] in LIBRARY + ("none",)]
+CALIBRATED = ("timing_0.5",)
+
+
+# The baseline's config is the workflow's fast_LOVIS_fill0.6 run's (test profile, 8 s, the
+# config's seed, one rank): when tests/test_workflow.py (run before this module: conftest) left
+# it complete, it is the baseline here, and the discovery reuses it as it reuses any complete
+# run of its config (else it is simulated).
+WORKFLOW_RUN = ROOT / "results/test/twin_runs/fast_LOVIS_fill0.6"
 
 
 @pytest.fixture(scope="module")
@@ -45,9 +59,13 @@ def discovery_dir(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def scored(discovery_dir):
+    import shutil
     out = discovery_dir
+    if (WORKFLOW_RUN.parent / f"{WORKFLOW_RUN.name}.done").exists():
+        shutil.copytree(WORKFLOW_RUN, out / "runs" / "fast_LOVIS_fill0.6" / "baseline")
     name_only = frozenset(c.name for c in CASES if c.name not in CALIBRATED)
-    result = score(CASES, "test", out, out / "runs", log=lambda m: None, name_only=name_only)
+    result = score(CASES, "test", out, out / "runs", log=lambda m: None, name_only=name_only,
+                   library=LIBRARY)
     return {r["case"]: r for r in result["cases"]}
 
 
@@ -66,14 +84,14 @@ def test_discovery_names_the_hidden_effect(scored, case):
 def test_calibration_meets_its_tolerance_and_closes_the_gap(scored, case):
     """theta within dcmdt.discovery_bench.TOLERANCE, the TSS's excess over the noise floor
     halved (or the floor reached), the held-out chi2's excess over its noise level halved (the
-    benchmark's `met`), and here the held-out chi2 itself halved as well (measured: timing 716
-    -> 46, tilt 10491 -> 58, occlusion 210 -> 59)."""
+    benchmark's `met`), and here the held-out chi2 itself halved as well (measured with the
+    whole library: timing 716 -> 46)."""
     c = scored[case]["calibration_checks"]
     assert c["met"] and c["chi2_halved"], scored[case]
 
 
 def test_twin_observations_are_cached_exactly(scored, discovery_dir, tmp_path):
-    """The eleven data sets share one protocol: each shared run is observed once and read back
+    """The data sets share one protocol: each shared run is observed once and read back
     from `observed/` bit for bit; a rerun of the run (another finish time) is observed anew."""
     import json
     import shutil
@@ -99,3 +117,10 @@ def test_twin_observations_are_cached_exactly(scored, discovery_dir, tmp_path):
     meta["finished"] = "rerun"
     (fresh_dir / "run.json").write_text(json.dumps(meta))
     assert discovery._observation_key(fresh_dir, protocol) != key
+
+
+def test_the_verdict_records_its_library(scored, discovery_dir):
+    import json
+    v = json.loads((discovery_dir / CASES[0].name / "verdict.json").read_text())
+    assert v["library"] == list(LIBRARY)
+    assert set(v["scores"]) <= set(LIBRARY)

@@ -103,9 +103,18 @@ def _hydrostatic_com_x(p, volume_m3):
     return float((x[:, None] * mask).sum() / mask.sum())
 
 
-def test_tilt_moves_the_centre_of_mass_as_hydrostatics_says(runs_dir):
-    flat, tilted = runs_dir / "fx_flat", runs_dir / "fx_tilt"
-    simulate(flat, "--profile", "test", "--ranks", "2", *AT_REST)
+@pytest.fixture(scope="module")
+def at_rest(runs_dir):
+    """The test profile at rest, no effect: the flat tank of the tilt test and the unit
+    stiffness of the membrane test (an effect at its identity value is this run bit for bit:
+    test_every_extension_off_gives_the_baseline_run_bit_for_bit)."""
+    out = runs_dir / "fx_flat"
+    simulate(out, "--profile", "test", "--ranks", "2", *AT_REST)
+    return out
+
+
+def test_tilt_moves_the_centre_of_mass_as_hydrostatics_says(at_rest, runs_dir):
+    flat, tilted = at_rest, runs_dir / "fx_tilt"
     simulate(tilted, "--profile", "test", "--ranks", "2", *AT_REST, "--effect", "tilt_deg=3")
     com = lambda d: list(trajectory.frames(d, wave_only=False))[-1].position_m[:, 0].mean()
     p0, p3 = _params(), _params("tilt_deg=3")
@@ -130,12 +139,10 @@ def _max_sag(out, p):
     return sag
 
 
-def test_a_stiffer_membrane_sags_less(runs_dir):
-    soft, stiff = runs_dir / "fx_soft", runs_dir / "fx_stiff"
+def test_a_stiffer_membrane_sags_less(at_rest, runs_dir):
+    soft, stiff = runs_dir / "fx_soft", at_rest                  # stiffness scale 1: at rest
     simulate(soft, "--profile", "test", "--ranks", "2", *AT_REST,
              "--effect", "membrane_stiffness_scale=0.25")
-    simulate(stiff, "--profile", "test", "--ranks", "2", *AT_REST,
-             "--effect", "membrane_stiffness_scale=1")
     s_soft = _max_sag(soft, _params("membrane_stiffness_scale=0.25"))
     s_stiff = _max_sag(stiff, _params())
     assert 0 < s_stiff < s_soft

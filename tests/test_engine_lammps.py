@@ -167,10 +167,18 @@ def test_resumed_one_rank_run_is_bit_identical(runs_dir):
     import gzip
     args = ["--profile", "test", "--speed", "fast", "--duration", "1.0",
             "--set", "run.checkpoint_interval_s=0.25", "--ranks", "1"]
-    ref = simulate(runs_dir / "bit_ref", *args)
+    # the reference on one core while the interrupted run goes on the other (independent runs)
+    ref_proc = subprocess.Popen([sys.executable, "-m", "dcmdt.cli", "simulate", "--quiet", *args,
+                                 "--out", str(runs_dir / "bit_ref")], cwd=ROOT,
+                                stdout=subprocess.DEVNULL)
     out = runs_dir / "bit_resumed"
+    n = resolve(load_config("test")).numerics
+    settle = round(n.settle_s / n.dt_s)
     # beyond the first post-settling checkpoint: the resume starts during the wave
-    _kill_after_checkpoint(out, args, _settle_steps(ref) + 10)
+    _kill_after_checkpoint(out, args, settle + 10)
+    assert ref_proc.wait(timeout=1800) == 0
+    ref = json.loads((runs_dir / "bit_ref" / "run.json").read_text())
+    assert settle == _settle_steps(ref)
     resumed = simulate(out, *args, "--resume")
     assert resumed["resumed_from_step"] > _settle_steps(ref)
     names = sorted(p.name for p in (runs_dir / "bit_ref" / "frames").glob("*.gz"))

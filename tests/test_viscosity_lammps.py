@@ -20,7 +20,7 @@ pytestmark = pytest.mark.lammps
 def test_effective_viscosity(fluid, tolerance):
     p = resolve(load_config("quick", {"run": {"fluid": fluid}}))
     assert p.numerics.morris_from_config
-    r = kolmogorov_viscosity(p)
+    r = kolmogorov_viscosity(p, ranks=2)
     assert r["viscosity_effective_pa_s"] == pytest.approx(p.fluid.viscosity_pa_s, rel=tolerance)
 
 
@@ -28,5 +28,5 @@ def test_paper_numerics_viscosity_is_reported_not_assumed():
     """The paper's alpha (eq. 11) is used as printed; its effective viscosity is whatever the
     Kolmogorov flow says — it must at least be positive and finite."""
     p = resolve(load_config("quick", {"run": {"numerics": "paper", "fluid": "HIVIS"}}))
-    r = kolmogorov_viscosity(p, spin_up_decay_times=1.0, average_decay_times=0.5)
+    r = kolmogorov_viscosity(p, spin_up_decay_times=1.0, average_decay_times=0.5, ranks=2)
     assert 0 < r["viscosity_effective_pa_s"] < 10 * p.fluid.viscosity_pa_s
