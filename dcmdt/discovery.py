@@ -25,6 +25,7 @@ Method (docs/discovery.md):
 """
 from __future__ import annotations
 
+import json
 import math
 import os
 import threading
@@ -246,7 +247,8 @@ def _lock_for(path: Path) -> threading.Lock:
 
 class Simulator:
     """The real twin for one condition: named runs (reused when complete, resumed when not),
-    two at a time on two cores."""
+    `jobs` at a time on one rank each; a batch with fewer runs to make than `jobs` gives them
+    the idle cores as ranks (a lone mirrored probe or calibration run on both cores)."""
 
     def __init__(self, profile: str, condition: dict, duration_s: float, runs_dir: Path,
                  seed: int | None = None, jobs: int = 2, quiet: bool = True):
@@ -281,13 +283,22 @@ class Simulator:
             with _lock_for(out):                # discoveries side by side may want one run
                 return _one(name, out)
 
+        pending = [n for n in cfgs if not _complete(self.runs_dir / n)]
+        ranks = max(1, self.jobs // max(1, len(pending)))
+
         def _one(name: str, out: Path) -> Path:
-            if ensure_run(resolve(cfgs[name]), cfgs[name], out, ranks=1, quiet=self.quiet)[1]:
+            if ensure_run(resolve(cfgs[name]), cfgs[name], out, ranks=ranks,
+                          quiet=self.quiet)[1]:
                 self.runs.append(name)
             self.used.add(name)
             return out
         with ThreadPoolExecutor(max_workers=self.jobs) as pool:
             return dict(zip(cfgs, pool.map(one, cfgs)))
+
+
+def _complete(out: Path) -> bool:
+    path = out / "run.json"
+    return path.exists() and json.loads(path.read_text()).get("status") == "complete"
 
 
 def _split(n_dyn: int) -> tuple[np.ndarray, np.ndarray]:
