@@ -9,8 +9,8 @@ regression check's tolerances); a job that fails on the cluster is reported with
 the re-run recomputes nothing that finished; a profile asking for more tasks than the node has,
 or naming no partition on a cluster that requires one, stops before anything is submitted with
 what to set. One of the eight twin runs is simulated through sbatch and srun; the other seven
-are the local workflow's (tests/test_workflow.py, run before this module), so the comparison
-with the golden file also checks that a run made under SLURM equals the local one.
+and their metrics are the local workflow's (tests/test_workflow.py, run before this module), so
+the comparison with the golden file also checks that a run made under SLURM equals the local one.
 """
 from __future__ import annotations
 
@@ -72,6 +72,11 @@ def repo(cluster, tmp_path_factory):
                 dest = work / "results/test/twin_runs"
                 shutil.copytree(local / marker.stem, dest / marker.stem)
                 shutil.copy2(marker, dest / marker.name)
+                # and their metrics, and the measured sets' (their mtimes kept: up to date)
+                for kind in ("twin", "measured"):
+                    src = ROOT / "results/test/metrics" / kind / marker.stem
+                    if (src / "metrics.csv").exists():
+                        shutil.copytree(src, work / "results/test/metrics" / kind / marker.stem)
     if (ROOT / CHANNEL_DONE / "channel_metrics.json").exists():
         shutil.copytree(ROOT / CHANNEL_DONE, work / CHANNEL_DONE)
     return work
@@ -92,7 +97,9 @@ def test_every_job_goes_through_sbatch(slurm_run, repo):
     run, log = slurm_run
     assert run.returncode == 0, log[-5000:]
     ids = set(re.findall(r"SLURM jobid (\d+)", log, flags=re.I))
-    assert len(ids) >= 8, log[-3000:]        # the metrics of the 8 twin runs alone are 8 jobs
+    # the resimulated run, its metrics and the measured set's, the validation, the report and
+    # the regression check at least (the other runs' metrics are the local workflow's)
+    assert len(ids) >= 4 * len(RESIMULATED), log[-3000:]
     assert ".snakemake/slurm_logs/rule_simulate/" in log    # each job's SLURM log, named
     for cond in RESIMULATED:                 # simulated here, through srun
         assert (repo / f"results/test/twin_runs/{cond}.done").exists()
