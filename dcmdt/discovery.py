@@ -25,7 +25,6 @@ Method (docs/discovery.md):
 """
 from __future__ import annotations
 
-import json
 import math
 import os
 import threading
@@ -297,8 +296,8 @@ class Simulator:
 
 
 def _complete(out: Path) -> bool:
-    path = out / "run.json"
-    return path.exists() and json.loads(path.read_text()).get("status") == "complete"
+    from .runner import RunDirectory
+    return (RunDirectory(out).status() or {}).get("status") == "complete"
 
 
 def _split(n_dyn: int) -> tuple[np.ndarray, np.ndarray]:
