@@ -342,6 +342,13 @@ def _mean_of(runs: list[Observed]) -> dict[str, np.ndarray]:
     return {k: np.mean(np.stack([r.values[k] for r in runs]), axis=0) for k in OBSERVABLES}
 
 
+def _mean_observed(runs: list[Observed]) -> Observed:
+    """The observables averaged over runs (one run: itself); the voxel maps are the first's."""
+    if len(runs) == 1:
+        return runs[0]
+    return Observed(_mean_of(runs), runs[0].velocity, runs[0].roi)
+
+
 def _replicate_runs(replicates: int) -> list[str]:
     """Run names of the replicate baselines (the first keeps its old name: runs are reused)."""
     return ["replicate"] + [f"replicate_{j + 1}" for j in range(1, replicates)]
@@ -509,6 +516,13 @@ class ConditionState:
     sigma: dict                    # of measurement minus one run
     sigma_r: dict                  # of measurement minus the reference replicates' mean
     sig_runs: dict                 # candidate -> [Observed at probe, paired with pair_bases]
+    noise_args: tuple              # _sigma's scanner noise, ROI sizes, floor and window
+
+    def sigma_of_mean(self, k: int) -> dict:
+        """sigma of the measurement minus the mean of k runs (k = 1: `sigma`)."""
+        if k == 1:
+            return self.sigma
+        return _sigma(self.run_var, self.base, *self.noise_args, runs_factor=1.0 + 1.0 / k)
 
     @property
     def pair_bases(self) -> list[Observed]:
@@ -591,7 +605,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         sig_runs = {c: [observe_twin(dirs[_probe_run(cands[c])], protocol)] for c in cands
                     if not cands[c].scanner}
         states.append(ConditionState(ds, name, sim, protocol, meas, base, reps, pair_seeds,
-                                     run_var, sigma, sigma_r, sig_runs))
+                                     run_var, sigma, sigma_r, sig_runs, noise_args))
 
     def vectors(mask_of, twin_of, sigma_of=lambda st: st.sigma):
         """Standardised residual of every condition stacked (measurement - twin values)."""
@@ -708,7 +722,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                               "delta_bic_probe": sel["scores"][name]["delta_bic"]}
             log(f"dcmdt discover: {name} re-scored with its probe mirrored to {m:+g} "
                 f"(theta on the data's side; signal-to-noise {v:.2f}, {seeds} seed(s))")
-            mirrored_obs[name] = {k: runs[0] for k, runs in runs_m.items()}
+            mirrored_obs[name] = runs_m
             signatures[name], snr[name] = run_signature(runs_m, m), v
             deattenuate.pop(name, None)
             if v > 1.0:
@@ -719,6 +733,19 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
     calibration = []
     after_twin = {st.name: st.base for st in states}
     theta = 0.0
+    # The calibration's seeds: an effect whose signal in the data is weak against the twin's
+    # own chaos -- its chi2 decrease per observation in the selection below
+    # signature_snr_refine, the bound under which a signature is refined -- is calibrated on
+    # the mean of runs at the pair seeds, every point (no effect, probe, estimates) at the same
+    # seeds (common random numbers), and its gap measured between those means: single chaotic
+    # runs could not tell its calibration points apart (measured: occlusion x 1.15's one run at
+    # the estimate raised the held-out TSS 0.41 -> 0.87; docs/discovery.md).
+    effect_snr = (sel["scores"][effect]["delta_chi2"] / max(sel["n_observations"], 1)
+                  if effect != "none" else None)
+    seeds_k = (pairs if effect != "none" and not cands[effect].scanner and calibrate
+               and pairs > 1 and effect_snr < dc["signature_snr_refine"] else 1)
+    before_twin = {st.name: _mean_observed(st.pair_bases[:seeds_k]) for st in states}
+    sigma_k = {st.name: st.sigma_of_mean(seeds_k) for st in states}
     if effect != "none":
         c = cands[effect]
         theta = sel["scores"][effect]["theta_linear"]
@@ -730,16 +757,21 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
             calibration.append({"theta": theta, "chi2": sel["scores"][effect]["chi2"],
                                 "source": "linear estimate (named only: no calibration run)"})
         else:
+            seed_names = (["baseline"] + _replicate_runs(pairs))[:seeds_k]
+
             def real(th: float) -> tuple[float, dict]:
-                """chi2 of a real run at th; an unstable run (e.g. an occlusion the membrane
-                cannot hold) is recorded and scores infinity."""
+                """chi2 of real runs at th (one per seed); an unstable run (e.g. an occlusion
+                the membrane cannot hold) is recorded and scores infinity."""
                 obs = {}
                 tag = f"calibrate_{effect}_{th:+.5f}"
                 try:
                     for st in states:
-                        d = st.sim.run({tag: (c.effects(th, st.sim.eta_newtonian, gamma_ref,
-                                                       st.sim.segments), st.sim.seed)})[tag]
-                        obs[st.name] = observe_twin(d, st.protocol)
+                        named = {tag + (f"_with_{rn}" if j else ""):
+                                 (c.effects(th, st.sim.eta_newtonian, gamma_ref,
+                                            st.sim.segments), seed)
+                                 for j, (rn, seed) in enumerate(zip(seed_names, st.pair_seeds))}
+                        dirs = st.sim.run(named)
+                        obs[st.name] = [observe_twin(dirs[n], st.protocol) for n in named]
                 except SimulationUnstable as exc:
                     calibration.append({"theta": round(th, 5), "chi2": None,
                                         "source": f"simulator: unstable ({exc})"})
@@ -747,18 +779,26 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                 return chi2_of(obs), obs
 
             def chi2_of(obs: dict) -> float:
-                """chi2 of single runs (one per condition) on the calibration dynamics."""
-                rr = np.nan_to_num(vectors(cal, lambda st: obs[st.name].values))
+                """chi2 of the mean of a point's runs (condition -> runs, one per seed) on the
+                calibration dynamics."""
+                rr = np.nan_to_num(vectors(cal, lambda st: _mean_of(obs[st.name]),
+                                           lambda st: sigma_k[st.name]))
                 return float(rr @ rr)
             # the signature run is the calibration's first point: the mirrored one where the
             # selection re-scored the effect on the data's side (a -0.25 occlusion truth was
             # estimated at -0.12 from the +0.25 probe, at -0.28 from the mirrored one)
             if effect in mirrored_obs:
-                probe, probe_obs = mirrored[effect]["probe"], mirrored_obs[effect]
-                source = "simulator (the mirrored signature run)"
+                probe, probe_obs = mirrored[effect]["probe"], dict(mirrored_obs[effect])
+                source = "simulator (the mirrored signature run"
             else:
-                probe, probe_obs = c.probe, {st.name: st.sig_runs[effect][0] for st in states}
-                source = "simulator (the signature run)"
+                probe, probe_obs = c.probe, {st.name: st.sig_runs[effect] for st in states}
+                source = "simulator (the signature run"
+            have = min(len(v) for v in probe_obs.values())
+            if have < seeds_k:                  # an unrefined signature: its other seeds
+                for name_, more in probe_runs({effect: probe}, have, seeds_k)[effect].items():
+                    probe_obs[name_] = probe_obs[name_] + more
+            probe_obs = {k: v[:seeds_k] for k, v in probe_obs.items()}
+            source += f"s at {seeds_k} seeds)" if seeds_k > 1 else ")"
             chi_probe = chi2_of(probe_obs)
             calibration.append({"theta": probe, "chi2": round(chi_probe, 3), "source": source})
             chi1, obs1 = real(theta)
@@ -769,47 +809,62 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                                 else None, "source": "simulator"})
             best = min([(chi1, theta, obs1), (chi_probe, probe, probe_obs)], key=lambda b: b[0])
             if dc["calibration_runs"] >= 2:
-                # theta = 0: the mean chi2 of the single runs without the effect (the
-                # baseline and the replicates), like the single runs at theta and the probe
-                chi0 = float(np.mean([chi2_of({st.name: ([st.base] + st.reps)[j]
-                                               for st in states})
-                                      for j in range(1 + len(states[0].reps))]))
+                # theta = 0: with one seed, the mean chi2 of the single runs without the effect
+                # (the baseline and the replicates), like the single runs at theta and the
+                # probe; with several, the chi2 of the mean of the no-effect runs of the seeds
+                if seeds_k == 1:
+                    chi0 = float(np.mean([chi2_of({st.name: [([st.base] + st.reps)[j]]
+                                                   for st in states})
+                                          for j in range(1 + len(states[0].reps))]))
+                else:
+                    chi0 = chi2_of({st.name: st.pair_bases[:seeds_k] for st in states})
                 pts = [(0.0, chi0), (theta, chi1), (probe, chi_probe)]
+                t2, how = None, "simulator (parabola)"
                 if len({round(p[0], 9) for p in pts}) == 3 and math.isfinite(chi1):
                     t2 = _parabola_minimum(pts, c.bounds)
-                    if t2 is not None and abs(t2 - theta) > 0.05 * max(abs(theta), abs(probe)):
-                        chi2_, obs2 = real(t2)
-                        calibration.append({"theta": round(t2, 5), "chi2": round(chi2_, 3),
-                                            "source": "simulator (parabola)"})
-                        if chi2_ < best[0]:
-                            best = (chi2_, t2, obs2)
+                near = lambda t: t is None or abs(t - theta) <= 0.05 * max(abs(theta), abs(probe))
+                if near(t2) and seeds_k > 1 and abs(theta - probe) <= 0.05 * abs(probe):
+                    # a weak effect whose estimate fell on its probe: the points say nothing
+                    # of the curvature there, and the estimate rests on the de-attenuation
+                    # (x SNR / (SNR - 1) of a noisy signature, 1.55 for the test profile's
+                    # rheology); the other estimate, least squares before it, is tried
+                    # (measured: rheology n 0.5 estimated 0.695 = the probe 0.7, least
+                    # squares 0.449; docs/discovery.md)
+                    t2 = sel["scores"][effect]["theta_least_squares"]
+                    how = "simulator (least squares, before de-attenuation)"
+                if not near(t2):
+                    chi2_, obs2 = real(t2)
+                    calibration.append({"theta": round(t2, 5), "chi2": round(chi2_, 3)
+                                        if math.isfinite(chi2_) else None, "source": how})
+                    if chi2_ < best[0]:
+                        best = (chi2_, t2, obs2)
                 calibration.append({"points": [(round(a, 5), round(b, 3)) for a, b in pts]})
             _, theta, obs = best
-            after_twin = obs
+            after_twin = {k: _mean_observed(v) for k, v in obs.items()}
     # verification on held-out dynamics
     per_segment = []
     tss_before, tss_after, tss_floor = {}, {}, {}
     for st in states:
         h = held(st)
         segs = sorted(st.ds.slices)
-        aft = after_twin[st.name]
+        aft, bef, sig = after_twin[st.name], before_twin[st.name], sigma_k[st.name]
         v_key = "mean_velocity_cm_s"
         n_roi = st.meas.values["wetted_area_cm2"] / (st.ds.voxel_m * 100) ** 2
         for i, seg in enumerate(segs):
             key = f"{st.name}/seg{seg}"
             v_m = st.meas.values[v_key][i, h]
-            b = float(np.nansum((st.base.values[v_key][i, h] - v_m) ** 2))
+            b = float(np.nansum((bef.values[v_key][i, h] - v_m) ** 2))
             a = float(np.nansum((aft.values[v_key][i, h] - v_m) ** 2))
-            # the TSS a perfect model would score: twin and truth are two chaotic runs, which
-            # differ by twice the run-to-run variance (baseline and replicates), plus the
-            # scanner's noise on the ROI mean
-            f = float(np.nansum(2.0 * st.run_var[v_key][i, h])
+            # the TSS a perfect model would score: the truth is one chaotic run, the twin the
+            # mean of seeds_k runs: they differ by (1 + 1/seeds_k) x the run-to-run variance
+            # (baseline and replicates), plus the scanner's noise on the ROI mean
+            f = float(np.nansum((1.0 + 1.0 / seeds_k) * st.run_var[v_key][i, h])
                       + np.nansum(observation.Protocol.noise_std_cm_s ** 2
                                   / np.maximum(n_roi[i, h], 1)))
             tss_floor[key] = round(f, 6)
-            zb = np.concatenate([((st.meas.values[k] - st.base.values[k]) / st.sigma[k])[i, h]
+            zb = np.concatenate([((st.meas.values[k] - bef.values[k]) / sig[k])[i, h]
                                  for k in OBSERVABLES])
-            za = np.concatenate([((st.meas.values[k] - aft.values[k]) / st.sigma[k])[i, h]
+            za = np.concatenate([((st.meas.values[k] - aft.values[k]) / sig[k])[i, h]
                                  for k in OBSERVABLES])
             tss_before[key], tss_after[key] = round(b, 6), round(a, 6)
             per_segment.append({"condition": st.name, "segment": seg,
@@ -844,6 +899,8 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         "library": list(cands),
         "calibration": calibration,
         "calibrated": effect != "none" and (cands[effect].scanner or calibrate),
+        "effect_signal_to_noise": round(effect_snr, 3) if effect_snr is not None else None,
+        "calibration_seeds": seeds_k,
         "tss_before": tss_before, "tss_after": tss_after,
         "tss_before_total": round(sum(tss_before.values()), 6),
         "tss_after_total": round(sum(tss_after.values()), 6),
@@ -873,7 +930,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         "wall_seconds": round(time.time() - t0, 1)}
     write_json(out / "verdict.json", verdict)
     from .discovery_report import write_page
-    write_page(out / "discovery.html", verdict, states, after_twin)
+    write_page(out / "discovery.html", verdict, states, after_twin, before_twin)
     return verdict
 
 

@@ -61,7 +61,7 @@ def _scores_figure(verdict: dict) -> str:
     return _png(fig)
 
 
-def _curves_figure(states, after: dict) -> str:
+def _curves_figure(states, after: dict, before: dict) -> str:
     rows = sum(len(st.ds.slices) for st in states)
     obs = ("mean_velocity_cm_s", "wetted_area_cm2")
     fig, axes = _figure(rows, len(obs), (10, 2.6 * rows))
@@ -76,11 +76,11 @@ def _curves_figure(states, after: dict) -> str:
                 ax.plot(t[~held], m[~held], "ko", ms=3, label="measured (calibration)")
                 ax.plot(t[held], m[held], "o", mfc="none", mec="k", ms=4,
                         label="measured (held out)")
-                ax.plot(t, st.base.values[k][i], "C0-", label="twin before")
+                b = before[st.name].values[k][i]
+                ax.plot(t, b, "C0-", label="twin before")
                 ax.plot(t, after[st.name].values[k][i], "C3-", label="twin after")
-                ax.fill_between(t, st.base.values[k][i] - 2 * st.sigma[k][i],
-                                st.base.values[k][i] + 2 * st.sigma[k][i], color="C0",
-                                alpha=0.15, label="±2σ (noise floor)")
+                ax.fill_between(t, b - 2 * st.sigma[k][i], b + 2 * st.sigma[k][i], color="C0",
+                                alpha=0.15, label="±2σ of one run (noise floor)")
                 ax.set_title(f"{st.name}, segment {seg}", fontsize=8)
                 ax.set_ylabel(UNITS[k], fontsize=8)
                 ax.set_xlabel("time since the wave started (s)", fontsize=8)
@@ -109,7 +109,7 @@ def _mirrored_note(mirrored: dict) -> str:
             "the re-scored values.</p>")
 
 
-def write_page(path: Path, verdict: dict, states, after: dict) -> None:
+def write_page(path: Path, verdict: dict, states, after: dict, before: dict) -> None:
     e = verdict["effect"]
     head = (f"<b>{html.escape(e)}</b> with {html.escape(str(verdict['parameters']))}"
             if e != "none" else "<b>no significant missing effect</b>")
@@ -157,7 +157,12 @@ def write_page(path: Path, verdict: dict, states, after: dict) -> None:
         "<h2>3. Calibration with the simulator</h2>",
         f"<pre>{html.escape(str(verdict['calibration']))}</pre>",
         "<h2>4. The gap before and after (held-out dynamics: odd-numbered)</h2>",
-        _table(seg), _curves_figure(states, after),
+        (f"<p>Calibrated on the mean of {verdict['calibration_seeds']} runs per point (the "
+         "effect's signal in the data, χ² decrease per observation "
+         f"{verdict['effect_signal_to_noise']:.3g}, is weak against the twin's own chaos): "
+         "“before” and “after” below are such means, at the same seeds.</p>")
+        if verdict.get("calibration_seeds", 1) > 1 else "",
+        _table(seg), _curves_figure(states, after, before),
         "<h2>Method and provenance</h2>",
         f"<pre>{html.escape(str(verdict['method']))}\ncode {html.escape(str(verdict.get('code_version')))}"
         "</pre></body></html>"]

@@ -210,6 +210,32 @@ def test_sigma_is_that_of_the_difference_it_standardises(replicates):
             assert np.var(z) == pytest.approx(nu / (nu - 2), abs=0.06), (k, factor)
 
 
+def test_a_weak_effect_is_calibrated_against_the_sigma_of_a_mean():
+    """A weak effect's calibration compares the measurement with the mean of k runs at the
+    pair seeds: ConditionState.sigma_of_mean(k) must standardise that difference, whose
+    variance is (1 + 1/k) x the run-to-run variance (0.75 x that of one run at k = 2), so the
+    standardised differences follow Student's t as above (nu = 4 runs x the 5-dynamic
+    window: variance 1.11); k = 1 is the one-run sigma itself, and the mean of one run is
+    that run (a one-seed calibration is what it was before the seeds were added)."""
+    rng = np.random.default_rng(11)
+    runs = _noise_runs(rng, 4, 0.7)
+    var = discovery._run_variance(runs)
+    no_scanner = {k: np.full((3, 2000), np.inf) for k in discovery.OBSERVABLES}
+    noise_args = (0.0, no_scanner, 0.0, 5)
+    sigma = discovery._sigma(var, runs[0], *noise_args)
+    st = discovery.ConditionState(None, "c", None, None, None, runs[0], runs[1:], [1, 2], var,
+                                  sigma, None, {}, noise_args)
+    assert st.sigma_of_mean(1) is sigma
+    assert discovery._mean_observed(runs[:1]) is runs[0]
+    truth = _noise_runs(rng, 1, 0.7)[0]
+    twin = discovery._mean_observed(_noise_runs(rng, 2, 0.7))
+    sig2 = st.sigma_of_mean(2)
+    for k in discovery.OBSERVABLES:
+        assert np.median(sig2[k] ** 2 / sigma[k] ** 2) == pytest.approx(0.75, rel=1e-9)
+        z = (truth.values[k] - twin.values[k]) / sig2[k]
+        assert np.var(z) == pytest.approx(20 / 18, abs=0.06), k
+
+
 def test_signature_seeds_beyond_the_replicates_are_refused_at_load():
     with pytest.raises(discovery.ConfigError, match="signature_seeds.*3.*at most.*replicates"):
         load_config("test", {"discovery": {"replicates": 2, "signature_seeds": 3}})
