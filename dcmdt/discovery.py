@@ -819,25 +819,15 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                 else:
                     chi0 = chi2_of({st.name: st.pair_bases[:seeds_k] for st in states})
                 pts = [(0.0, chi0), (theta, chi1), (probe, chi_probe)]
-                t2, how = None, "simulator (parabola)"
                 if len({round(p[0], 9) for p in pts}) == 3 and math.isfinite(chi1):
                     t2 = _parabola_minimum(pts, c.bounds)
-                near = lambda t: t is None or abs(t - theta) <= 0.05 * max(abs(theta), abs(probe))
-                if near(t2) and seeds_k > 1 and abs(theta - probe) <= 0.05 * abs(probe):
-                    # a weak effect whose estimate fell on its probe: the points say nothing
-                    # of the curvature there, and the estimate rests on the de-attenuation
-                    # (x SNR / (SNR - 1) of a noisy signature, 1.55 for the test profile's
-                    # rheology); the other estimate, least squares before it, is tried
-                    # (measured: rheology n 0.5 estimated 0.695 = the probe 0.7, least
-                    # squares 0.449; docs/discovery.md)
-                    t2 = sel["scores"][effect]["theta_least_squares"]
-                    how = "simulator (least squares, before de-attenuation)"
-                if not near(t2):
-                    chi2_, obs2 = real(t2)
-                    calibration.append({"theta": round(t2, 5), "chi2": round(chi2_, 3)
-                                        if math.isfinite(chi2_) else None, "source": how})
-                    if chi2_ < best[0]:
-                        best = (chi2_, t2, obs2)
+                    if t2 is not None and abs(t2 - theta) > 0.05 * max(abs(theta), abs(probe)):
+                        chi2_, obs2 = real(t2)
+                        calibration.append({"theta": round(t2, 5), "chi2": round(chi2_, 3)
+                                            if math.isfinite(chi2_) else None,
+                                            "source": "simulator (parabola)"})
+                        if chi2_ < best[0]:
+                            best = (chi2_, t2, obs2)
                 calibration.append({"points": [(round(a, 5), round(b, 3)) for a, b in pts]})
             _, theta, obs = best
             after_twin = {k: _mean_observed(v) for k, v in obs.items()}
