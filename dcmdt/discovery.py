@@ -821,7 +821,11 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                 pts = [(0.0, chi0), (theta, chi1), (probe, chi_probe)]
                 if len({round(p[0], 9) for p in pts}) == 3 and math.isfinite(chi1):
                     t2 = _parabola_minimum(pts, c.bounds)
-                    if t2 is not None and abs(t2 - theta) > 0.05 * max(abs(theta), abs(probe)):
+                    # a minimum on a point already run adds no information, only the chaos of
+                    # another run (measured at the quick profile: the parabola at -0.24991 beside
+                    # the probe -0.25, the same seeds: chi2 86 against 57)
+                    tol = 0.05 * max(abs(theta), abs(probe))
+                    if t2 is not None and abs(t2 - theta) > tol and abs(t2 - probe) > tol:
                         chi2_, obs2 = real(t2)
                         calibration.append({"theta": round(t2, 5), "chi2": round(chi2_, 3)
                                             if math.isfinite(chi2_) else None,
