@@ -933,17 +933,3 @@ def _offset(obs: Observed, c: float) -> Observed:
     values = dict(obs.values)
     values["mean_velocity_cm_s"] = obs.values["mean_velocity_cm_s"] + c
     return Observed(values, vel, obs.roi)
-
-
-def summary(verdict_paths: list[Path]) -> dict:
-    """The verdicts of several data sets side by side (the `discover` target)."""
-    import json
-    rows = []
-    for p in verdict_paths:
-        v = json.loads(Path(p).read_text())
-        rows.append({"data_set": v["data"], "effect": v["effect"], "parameters": v["parameters"],
-                     "warning": v["warning"], "tss_before": v["tss_before_total"],
-                     "tss_after": v["tss_after_total"],
-                     "simulator_runs": v["simulator_runs"]["total"],
-                     "wall_seconds": v["wall_seconds"], "verdict": str(p)})
-    return {"verdicts": rows}

@@ -19,19 +19,38 @@ TRUTH_TO_CANDIDATE = {"rheology": "rheology", "timing_offset_s": "timing_offset_
                       "fill_error": "fill_error", "mri_background_offset": "mri_background_offset"}
 
 
+def truth_file(data: Path) -> Path | None:
+    """The truth file of a synthetic data set: in its own directory (a case of several
+    conditions) or its parent's (one condition of a case, or of the workflow's synthetic DCM);
+    None for data without one (a scanner's)."""
+    for d in (Path(data), Path(data).parent):
+        if (d / "truth.json").exists():
+            return d / "truth.json"
+    return None
+
+
 def truth_of(case_dir: Path, gamma_ref: float = 27.0) -> dict:
-    """The hidden effect of a case and its parameter theta in the candidate's terms."""
-    t = json.loads((Path(case_dir) / "truth.json").read_text())
-    items = dict(e.split("=", 1) for e in t["effects"])
+    """The hidden effect of a case and its parameter theta in the candidate's terms; a truth
+    with several effects (the workflow's synthetic DCM) is labelled with all of them, joined
+    by "+", and has no theta. `effects`: the candidates a right verdict may name."""
+    path = truth_file(case_dir)
+    if path is None:
+        raise FileNotFoundError(f"no truth.json in {case_dir} or its parent")
+    t = json.loads(path.read_text())
+    items = dict(e.split("=", 1) for e in t.get("effects", t.get("truth_effects", [])))
     if not items:
-        return {"effect": "none", "theta": 0.0}
+        return {"effect": "none", "effects": [], "theta": 0.0}
+    names = sorted({TRUTH_TO_CANDIDATE[k.split(".", 1)[0]] for k in items})
+    if len(names) > 1:
+        return {"effect": "+".join(names), "effects": names, "theta": None}
     if "rheology" in items:
-        return {"effect": "rheology", "theta": 1.0 - float(items.get("rheology.n", "nan"))}
+        return {"effect": "rheology", "effects": names,
+                "theta": 1.0 - float(items.get("rheology.n", "nan"))}
     (name, value), = items.items()
     theta = float(value)
     if name in ("occlusion_scale", "membrane_stiffness_scale"):
         theta -= 1.0
-    return {"effect": TRUTH_TO_CANDIDATE[name], "theta": theta}
+    return {"effect": TRUTH_TO_CANDIDATE[name], "effects": names, "theta": theta}
 
 
 # A calibration is met when its theta lies within this of the truth (theta: rheology 1 - n;
@@ -114,16 +133,26 @@ def score(cases: list[Path], profile: str, out: Path, runs: Path, log=print,
     verdicts = {cases[0]: verdict(cases[0], jobs)} if cases else {}
     with ThreadPoolExecutor(max_workers=jobs) as pool:
         verdicts.update(zip(cases[1:], pool.map(lambda c: verdict(c, 1), cases[1:])))
+    return table([(case.name, truth_of(case), verdicts[case]) for case in cases])
+
+
+def table(items: list[tuple[str, dict, dict]]) -> dict:
+    """Verdicts scored against their truths (name, truth_of, verdict): a row per case, the
+    confusion table (true effect x named effect), the false-discovery rate over the null
+    cases, the calibration checks. A case is named right when the verdict names one of the
+    truth's effects (none for none). Used by benchmarks/discovery.py and by the workflow's
+    `discover` summary."""
     rows = []
-    for case in cases:
-        truth = truth_of(case)
-        v = verdicts[case]
+    for name, truth, v in items:
         theta = v["parameters"].get("theta") if v["effect"] != "none" else None
         before, after = v["tss_before_total"], v["tss_after_total"]
-        rows.append({"case": case.name, "true_effect": truth["effect"],
+        rows.append({"case": name, "true_effect": truth["effect"],
                      "true_theta": truth["theta"], "named": v["effect"], "theta": theta,
+                     "right": (v["effect"] in truth["effects"] if truth["effects"]
+                               else v["effect"] == "none"),
                      "warning": v["warning"], "error": v.get("error"),
                      "calibrated": v["calibrated"],
+                     "calibration_seeds": v.get("calibration_seeds"),
                      "tss_before": before, "tss_after": after,
                      "tss_reduction": round(1 - after / before, 4) if before > 0 else None,
                      "tss_noise_floor": v["tss_noise_floor_total"],
@@ -149,4 +178,72 @@ def score(cases: list[Path], profile: str, out: Path, runs: Path, log=print,
             "calibrations": {"checked": len(checked),
                              "met": sum(c["met"] for c in checked),
                              "tss_halved": sum(c["tss_halved"] for c in checked)},
-            "correct": sum(r["named"] == r["true_effect"] for r in rows), "total": len(rows)}
+            "correct": sum(r["right"] for r in rows), "total": len(rows)}
+
+
+def _met(row: dict) -> str:
+    c = row["calibration_checks"]
+    if c is None:
+        return "—"
+    missed = [k for k in MET_CRITERIA if not c[k]]
+    return "yes" if c["met"] else "no: " + ", ".join(missed)
+
+
+def write_table_page(path: Path, result: dict, title: str, note: str = "",
+                     links: dict[str, str] | None = None) -> None:
+    """The table's page: the counts, the confusion table, a row per case (its verdict page
+    linked where `links` names one)."""
+    import html
+    labels = list(result["confusion"])
+    conf = "".join(f"<tr><th>{html.escape(t)}</th>"
+                   + "".join(f"<td>{result['confusion'][t][n]}</td>" for n in labels) + "</tr>"
+                   for t in labels)
+    keys = ("true_effect", "true_theta", "named", "theta", "calibration_seeds", "tss_before",
+            "tss_after", "tss_reduction", "tss_noise_floor", "tss_excess_reduction",
+            "chi2_before_held_out", "chi2_after_held_out", "simulator_runs", "wall_seconds")
+    heads = ("case", "true", "true θ", "named", "θ", "seeds per point", "TSS before",
+             "TSS after", "reduction", "TSS noise floor", "excess over the floor closed",
+             "χ² held out before", "χ² after", "runs", "wall s", "calibration met")
+    link = lambda name: (f"<a href='{html.escape(links[name])}'>{html.escape(name)}</a>"
+                         if links and name in links else html.escape(name))
+    cases = "".join("<tr><td>" + link(r["case"]) + "</td>"
+                    + "".join(f"<td>{html.escape(str(r[k]))}</td>" for k in keys)
+                    + f"<td>{_met(r)}</td></tr>" for r in result["cases"])
+    cal = result["calibrations"]
+    Path(path).write_text(
+        f"<html><head><meta charset='utf-8'><title>{html.escape(title)}</title></head><body>"
+        f"<h1>{html.escape(title)}</h1>{note}"
+        f"<p>{result['correct']} of {result['total']} named correctly; false-discovery rate on "
+        f"{result['null_cases']} null cases: {result['false_discovery_rate']}. Calibrations "
+        "meeting their tolerance with the gap closed (the TSS's excess over the noise floor "
+        "and the held-out χ²'s over its noise level, n × φ, halved): "
+        f"{cal['met']} of {cal['checked']}; TSS itself halved: {cal['tss_halved']} of "
+        f"{cal['checked']}.</p>"
+        "<h2>Confusion table (rows: true effect, columns: named effect)</h2><table border=1>"
+        "<tr><th></th>" + "".join(f"<th>{html.escape(n)}</th>" for n in labels) + "</tr>"
+        + conf + "</table><h2>Cases</h2><table border=1><tr>"
+        + "".join(f"<th>{h}</th>" for h in heads) + "</tr>" + cases + "</table></body></html>")
+
+
+def summary(verdict_paths: list[Path]) -> dict:
+    """The verdicts of several data sets side by side (the workflow's `discover` target), and
+    those of synthetic data sets scored against the truth file beside them (`table`): the
+    truth is read here, after every discovery, never by one."""
+    rows, items = [], []
+    for p in verdict_paths:
+        v = json.loads(Path(p).read_text())
+        rows.append({"data_set": v["data"], "effect": v["effect"], "parameters": v["parameters"],
+                     "warning": v["warning"], "tss_before": v["tss_before_total"],
+                     "tss_after": v["tss_after_total"],
+                     "simulator_runs": v["simulator_runs"]["total"],
+                     "wall_seconds": v["wall_seconds"], "verdict": str(p)})
+        if truth_file(v["data"]) is not None:
+            items.append((_set_name(Path(v["data"])), truth_of(Path(v["data"])), v))
+    return {"verdicts": rows, "scored": table(items) if items else None}
+
+
+def _set_name(data: Path) -> str:
+    """A data set's name in the table: its directory under data_synthetic/ where it lies there."""
+    parts = data.resolve().parts
+    return "/".join(parts[parts.index("data_synthetic") + 1:]) if "data_synthetic" in parts \
+        else data.name

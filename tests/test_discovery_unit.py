@@ -318,3 +318,54 @@ def test_a_dry_slice_is_flagged_by_its_wetted_area(monkeypatch):
     for key, r in by.items():
         if key[0] != "wetted_area_cm2":
             assert r["n"] == 0 and r["mean_residual"] is None and not r["flagged"], key
+
+
+def _verdict(data, effect, theta=None):
+    """A verdict with the fields the summary reads (the discovery itself is not run here: the
+    scoring of finished verdicts against truth files is what is tested)."""
+    return {"data": str(data), "effect": effect,
+            "parameters": {"theta": theta} if effect != "none" else {}, "warning": None,
+            "calibrated": False, "tss_before_total": 1.0, "tss_after_total": 1.0,
+            "tss_noise_floor_total": 0.4, "simulator_runs": {"total": 14, "run_this_call": 0},
+            "wall_seconds": 1.0}
+
+
+def test_the_discover_summary_scores_verdicts_against_the_truth_beside_each_data_set(tmp_path):
+    """`snakemake discover`'s summary: each verdict scored against the truth file of its data
+    set (the case's, or for the workflow's synthetic DCM the profile's, whose truth holds three
+    effects: naming any of them is right); a data set without a truth file is listed, not
+    scored. Known answers: the committed truths (timing 0.5 s; none; occlusion x 0.75; the
+    workflow's power law + irregularity + timing offset)."""
+    from dcmdt.discovery_bench import summary, truth_of, write_table_page
+    ds = ROOT / "data_synthetic"
+    workflow_set = ds / "test" / "slow_LOVIS_fill0.6"
+    assert truth_of(workflow_set) == {
+        "effect": "rheology+segment_irregularity+timing_offset_s",
+        "effects": ["rheology", "segment_irregularity", "timing_offset_s"], "theta": None}
+    assert truth_of(ds / "discovery_test" / "occlusion_0.75")["theta"] == pytest.approx(-0.25)
+    scanner = tmp_path / "scanner_data"
+    scanner.mkdir()
+    sets = [(workflow_set, "timing_offset_s", 0.5),
+            (ds / "discovery_test" / "null_a" / "fast_LOVIS_fill0.6", "none", None),
+            (ds / "discovery_test" / "occlusion_0.75" / "fast_LOVIS_fill0.6", "rheology", 0.7),
+            (ds / "discovery_test" / "timing_0.5" / "fast_LOVIS_fill0.6", "timing_offset_s", 0.5),
+            (scanner, "tilt_deg", 3.0)]
+    paths = []
+    for i, (data, effect, theta) in enumerate(sets):
+        paths.append(tmp_path / f"v{i}.json")
+        paths[-1].write_text(json.dumps(_verdict(data, effect, theta)))
+    result = summary(paths)
+    assert len(result["verdicts"]) == 5
+    scored = result["scored"]
+    assert [r["case"] for r in scored["cases"]] == [
+        "test/slow_LOVIS_fill0.6", "discovery_test/null_a/fast_LOVIS_fill0.6",
+        "discovery_test/occlusion_0.75/fast_LOVIS_fill0.6",
+        "discovery_test/timing_0.5/fast_LOVIS_fill0.6"]
+    assert [r["right"] for r in scored["cases"]] == [True, True, False, True]
+    assert (scored["correct"], scored["total"], scored["false_discovery_rate"]) == (3, 4, 0.0)
+    assert scored["confusion"]["occlusion_scale"]["rheology"] == 1
+    assert scored["confusion"]["timing_offset_s"]["timing_offset_s"] == 1
+    page = tmp_path / "summary.html"
+    write_table_page(page, scored, "t", links={"test/slow_LOVIS_fill0.6": "x/discovery.html"})
+    text = page.read_text()
+    assert "3 of 4 named correctly" in text and "href='x/discovery.html'" in text

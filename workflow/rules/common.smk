@@ -58,3 +58,17 @@ def mpi_job(tasks):
 
 def noise_seed(cond):
     return WF["noise_seed"] + CONDITIONS.index(cond)
+
+
+# the command of one channel run (rules/channel.smk: CHANNEL_RUNS, CH and CHANNEL are defined there)
+def channel_args(name):
+    args = ["channel", "--profile", PROFILE, "--out", f"{CHANNEL}/{name}",
+            "--ranks", str(CH["ranks"]), "--quiet", "--reuse"]
+    for key, value in CHANNEL_RUNS[name].items():
+        args += ["--set", f"channel.run.{key}={json.dumps(value)}"]
+    for key, value in OVERRIDES.items():   # --config overrides reach every run as --set
+        if key == "channel":               # (not the sweep's list: it defines no run)
+            value = {k: v for k, v in value.items() if k != "sweep"}
+        if value != {}:
+            args += ["--set", f"{key}={json.dumps(value)}"]
+    return args

@@ -40,6 +40,9 @@ rule discover:
         expand(f"{RESULTS}/discovery/{{dset}}/verdict.json", dset=DISCOVERY_SETS),
     output:
         f"{RESULTS}/discovery/summary.json",
+        f"{RESULTS}/discovery/summary.html",
+    params:
+        profile=PROFILE,
     log:
         f"logs/{PROFILE}/discover_summary.log",
     benchmark:
