@@ -139,6 +139,14 @@ def test_bad_config_stops_before_any_job(override, key):
     assert "rule simulate" not in out
 
 
+def test_the_workflow_is_lint_clean():
+    """Issue 5: `snakemake --lint` is clean (it exits 1 with any lint: a helper function
+    defined beside rules in channel.smk went unnoticed until this test)."""
+    r = subprocess.run([sys.executable, "-m", "snakemake", "--lint"], cwd=ROOT,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, (r.stdout + r.stderr)[-3000:]
+
+
 def test_workflow_runs_unchanged_on_imported_and_metrics_only_data(workflow_run, tmp_path):
     """Issue 9: the same workflow (`workflow.measured_dir`) on the synthetic DCM written out as
     DICOM and imported back (classic objects for the slow wave, enhanced for the fast), and on
