@@ -25,11 +25,13 @@ Method (docs/discovery.md):
 """
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import math
 import os
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -244,6 +246,23 @@ def _lock_for(path: Path) -> threading.Lock:
         return _LOCKS.setdefault(str(Path(path).resolve()), threading.Lock())
 
 
+@contextlib.contextmanager
+def _run_lock(out: Path) -> Iterator[None]:
+    """One run directory made by one caller at a time: the threads of this process (a
+    threading lock) and other processes (an advisory lock on OUT's sibling `.NAME.lock`, which
+    the system releases if its holder dies) -- discoveries side by side, as the workflow's
+    `discover` jobs sharing one directory of runs, each wait for a run another is making and
+    then reuse it."""
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with _lock_for(out), open(out.parent / f".{out.name}.lock", "a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
 class Simulator:
     """The real twin for one condition: named runs (reused when complete, resumed when not),
     `jobs` at a time on one rank each; a batch with fewer runs to make than `jobs` gives them
@@ -279,7 +298,7 @@ class Simulator:
 
         def one(name: str) -> Path:
             out = self.runs_dir / name
-            with _lock_for(out):                # discoveries side by side may want one run
+            with _run_lock(out):                # discoveries side by side may want one run
                 return _one(name, out)
 
         pending = [n for n in cfgs if not _complete(self.runs_dir / n)]

@@ -369,3 +369,58 @@ def test_the_discover_summary_scores_verdicts_against_the_truth_beside_each_data
     write_table_page(page, scored, "t", links={"test/slow_LOVIS_fill0.6": "x/discovery.html"})
     text = page.read_text()
     assert "3 of 4 named correctly" in text and "href='x/discovery.html'" in text
+
+
+def _fake_ensure_run(log_dir):
+    """Stands in for dcmdt.runner.ensure_run in the run-lock test: what is tested is which
+    process makes a run and when, and a LAMMPS run per name would cost minutes. It keeps the
+    real one's contract: a complete run.json is reused, anything else is made (here: 0.4 s of
+    sleep, then run.json complete), and it says whether it made the run."""
+    import os
+    import time
+
+    def fake(p, cfg, out, ranks=1, quiet=False):
+        run_json = out / "run.json"
+        if run_json.exists() and json.loads(run_json.read_text())["status"] == "complete":
+            return json.loads(run_json.read_text()), False
+        t0 = time.time()
+        out.mkdir(parents=True, exist_ok=True)
+        run_json.write_text(json.dumps({"status": "running"}))
+        time.sleep(0.4)
+        run_json.write_text(json.dumps({"status": "complete"}))
+        (log_dir / f"{out.name}.{os.getpid()}").write_text(f"{t0} {time.time()}")
+        return {"status": "complete"}, True
+    return fake
+
+
+def _discover_side_by_side(runs_dir, log_dir, names, queue):
+    from dcmdt import runner
+    runner.ensure_run = _fake_ensure_run(log_dir)
+    sim = discovery.Simulator("test", {"speed": "fast", "fluid": "LOVIS", "fill": 0.6}, 1.0,
+                              runs_dir, jobs=1)
+    dirs = sim.run({n: ([], 13) for n in names})
+    queue.put((sorted(sim.runs), sorted(str(d) for d in dirs.values())))
+
+
+def test_discoveries_side_by_side_make_each_shared_run_once(tmp_path):
+    """Two processes (the workflow's `discover` jobs) wanting the same runs of one directory:
+    each run is made by one of them, never by both at once, and both get every run (the other
+    waits on the run lock and reuses it). Without the lock both would make all three."""
+    import multiprocessing
+    ctx = multiprocessing.get_context("fork")
+    runs, logs = tmp_path / "runs", tmp_path / "made"
+    logs.mkdir()
+    names = ["baseline", "replicate", "probe_tilt_deg_+5"]
+    queue = ctx.Queue()
+    procs = [ctx.Process(target=_discover_side_by_side, args=(runs, logs, names, queue))
+             for _ in range(2)]
+    for p in procs:
+        p.start()
+    results = [queue.get(timeout=60) for _ in procs]
+    for p in procs:
+        p.join(timeout=60)
+        assert p.exitcode == 0
+    made = sorted(f.name.split(".")[0] for f in logs.iterdir())
+    assert made == sorted(names)                        # each run made exactly once
+    assert sorted(sum((r[0] for r in results), [])) == sorted(names)
+    assert results[0][1] == results[1][1] == sorted(str(runs / n) for n in names)

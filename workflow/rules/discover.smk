@@ -1,7 +1,12 @@
 # Discrepancy discovery (issue 6) on every synthetic data set of this profile:
 # data_synthetic/<profile>/<cond>/ (the workflow's synthetic DCM) and
 # data_synthetic/discovery_<profile>/<case>/<cond>/ (one hidden effect each).
-# Each data set gets its own simulation directory (jobs side by side never share a run).
+# Data sets of one group (data_synthetic/<profile>/, data_synthetic/discovery_<profile>/) share
+# one simulation directory, results/<profile>/discovery/runs/<group>/<condition>/: the
+# single-effect cases of a condition share their baseline, replicate and signature runs (a
+# job wanting a run another job is making waits for it and reuses it: dcmdt.discovery's run
+# lock). A group's data sets must share their scan protocol (make_discovery_cases.py makes
+# them so); a run of another configuration in the directory stops the job, naming it.
 
 DISCOVERY_SETS = sorted(
     str(p.parent.relative_to("data_synthetic"))
@@ -17,7 +22,8 @@ rule discover_one:
         f"{RESULTS}/discovery/{{dset}}/verdict.json",
     params:
         cmd=lambda w: ["discover", "--measured", f"data_synthetic/{w.dset}", "--profile", PROFILE,
-                       "--out", f"{RESULTS}/discovery/{w.dset}", "--jobs", "1", "--quiet"],
+                       "--out", f"{RESULTS}/discovery/{w.dset}", "--jobs", "1", "--quiet",
+                       "--runs", f"{RESULTS}/discovery/runs/{w.dset.split('/')[0]}"],
     log:
         f"logs/{PROFILE}/discover/{{dset}}.log",
     benchmark:
