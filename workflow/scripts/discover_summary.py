@@ -14,9 +14,10 @@ if table["scored"] is not None:
     links = {Path(v).parent.relative_to(page.parent).as_posix(): os.path.relpath(
         Path(v).parent / "discovery.html", page.parent) for v in sm.input}
     write_table_page(page, table["scored"], f"Discovery on the synthetic data ({sm.params.profile})",
-                     "<p>Every data set of data_synthetic/ discovered on its own (results/…/"
-                     "discovery/&lt;set&gt;/verdict.json and discovery.html, linked); each verdict "
-                     "scored against the truth file beside the data set, read only here.</p>",
+                     "<p>Every data set of data_synthetic/ discovered by its own <code>dcmdt "
+                     "discover</code> (results/…/discovery/&lt;set&gt;/verdict.json and "
+                     "discovery.html, linked; the runs of a group shared); each verdict scored "
+                     "against the truth file beside the data set, read only here.</p>",
                      links)
 else:
     page.write_text("<html><body><p>No data set with a truth file: nothing to score.</p>"
