@@ -373,6 +373,15 @@ def _replicate_runs(replicates: int) -> list[str]:
     return ["replicate"] + [f"replicate_{j + 1}" for j in range(1, replicates)]
 
 
+def _at_pair_seeds(tag: str, pair_seeds: list[int], first: int, last: int) -> dict[str, int]:
+    """Run names of `tag` at the pair seeds first..last-1 and their seeds: the baseline's seed
+    keeps the bare tag, the j-th replicate's is `tag_with_<replicate run>` (runs are reused by
+    name: signature, mirrored and calibration runs share this convention)."""
+    names = ["baseline"] + _replicate_runs(len(pair_seeds))
+    return {tag + (f"_with_{names[j]}" if j else ""): pair_seeds[j]
+            for j in range(first, min(last, len(pair_seeds)))}
+
+
 def _probe_run(c: Candidate, value: float | None = None) -> str:
     """Run name of the candidate's signature run at its probe (or at `value`: the mirror)."""
     return f"probe_{c.name}_{c.probe if value is None else value:+g}"
@@ -673,11 +682,11 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         candidate -> condition -> the observed runs in seed order."""
         out = {w: {} for w in wanted}
         for st in states:
-            named = {(w, _probe_run(cands[w], m) + (f"_with_{rn}" if j else "")):
-                     (cands[w].effects(m, st.sim.eta_newtonian, gamma_ref, st.sim.segments), seed)
+            named = {(w, n): (cands[w].effects(m, st.sim.eta_newtonian, gamma_ref,
+                                               st.sim.segments), seed)
                      for w, m in wanted.items()
-                     for j, (rn, seed) in enumerate(zip(["baseline"] + _replicate_runs(pairs),
-                                                        st.pair_seeds)) if first <= j < last}
+                     for n, seed in _at_pair_seeds(_probe_run(cands[w], m), st.pair_seeds,
+                                                   first, last).items()}
             dirs = st.sim.run({n: v for (_, n), v in named.items()})
             for w, n in named:
                 out[w].setdefault(st.name, []).append(observe_twin(dirs[n], st.protocol))
@@ -776,8 +785,6 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
             calibration.append({"theta": theta, "chi2": sel["scores"][effect]["chi2"],
                                 "source": "linear estimate (named only: no calibration run)"})
         else:
-            seed_names = (["baseline"] + _replicate_runs(pairs))[:seeds_k]
-
             def real(th: float) -> tuple[float, dict]:
                 """chi2 of real runs at th (one per seed); an unstable run (e.g. an occlusion
                 the membrane cannot hold) is recorded and scores infinity."""
@@ -785,10 +792,10 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                 tag = f"calibrate_{effect}_{th:+.5f}"
                 try:
                     for st in states:
-                        named = {tag + (f"_with_{rn}" if j else ""):
-                                 (c.effects(th, st.sim.eta_newtonian, gamma_ref,
-                                            st.sim.segments), seed)
-                                 for j, (rn, seed) in enumerate(zip(seed_names, st.pair_seeds))}
+                        named = {n: (c.effects(th, st.sim.eta_newtonian, gamma_ref,
+                                               st.sim.segments), seed)
+                                 for n, seed in _at_pair_seeds(tag, st.pair_seeds, 0,
+                                                               seeds_k).items()}
                         dirs = st.sim.run(named)
                         obs[st.name] = [observe_twin(dirs[n], st.protocol) for n in named]
                 except SimulationUnstable as exc:
