@@ -113,12 +113,15 @@ def _excess_reduction(before: float, after: float, floor: float | None) -> float
 def score(cases: list[Path], profile: str, out: Path, runs: Path, log=print,
           jobs: int = 2, name_only: frozenset[str] = frozenset(),
           library: tuple[str, ...] | None = None) -> dict:
-    """Discover every case (sharing `runs`), score against the truth. The first case makes the
-    shared runs (two at a time); the others then run side by side, one simulation each. Cases
+    """Discover every case (sharing `runs`), score against the truth, one case after another,
+    each with `jobs` cores: the first makes the shared runs (`jobs` at a time); a later case's
+    own runs (a mirrored probe, calibration points) come one or a few at a time and get the
+    idle cores as MPI ranks (`discovery.Simulator`). (Until 2026-12-17 the later cases ran two
+    side by side with one core each, and a lone run waited for the other's lock with a core
+    idle: measured in the suite's discovery, three lone one-rank runs in a row, 11.5 min on a
+    machine ≈ 3.4× slower than usual.) Cases
     named in `name_only` are named without calibration runs (`dcmdt discover --name-only`);
     `library` restricts the candidates (`dcmdt discover --candidates`)."""
-    from concurrent.futures import ThreadPoolExecutor
-
     def verdict(case: Path, j: int) -> dict:
         try:
             return discovery.discover(case, profile, Path(out) / case.name, runs=runs, log=log,
@@ -130,9 +133,7 @@ def score(cases: list[Path], profile: str, out: Path, runs: Path, log=print,
                     "tss_noise_floor_total": None, "calibrated": False,
                     "simulator_runs": {"total": None, "run_this_call": None},
                     "wall_seconds": None}
-    verdicts = {cases[0]: verdict(cases[0], jobs)} if cases else {}
-    with ThreadPoolExecutor(max_workers=jobs) as pool:
-        verdicts.update(zip(cases[1:], pool.map(lambda c: verdict(c, 1), cases[1:])))
+    verdicts = {case: verdict(case, jobs) for case in cases}
     return table([(case.name, truth_of(case), verdicts[case]) for case in cases])
 
 

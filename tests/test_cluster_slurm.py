@@ -8,9 +8,11 @@ metrics equal the local run's (tests/golden/test, the local workflow's outputs, 
 regression check's tolerances); a job that fails on the cluster is reported with its log and
 the re-run recomputes nothing that finished; a profile asking for more tasks than the node has,
 or naming no partition on a cluster that requires one, stops before anything is submitted with
-what to set. One of the eight twin runs is simulated through sbatch and srun; the other seven
-and their metrics are the local workflow's (tests/test_workflow.py, run before this module), so
-the comparison with the golden file also checks that a run made under SLURM equals the local one.
+what to set. The eight twin runs are the local workflow's (tests/test_workflow.py, run before
+this module), and the metrics of all but one of them: the observation of that run, the
+validation and the report go through sbatch and must equal the golden file; a LAMMPS run
+launched through sbatch and srun is the failure test's channel run (the launcher path every
+simulation job takes: dcmdt.cluster). Alone, the module simulates all eight here.
 """
 from __future__ import annotations
 
@@ -34,11 +36,11 @@ SCRIPT = ROOT / "workflow/cluster/slurm-local"
 # job adds 10 s (polite on a shared cluster); on this one-node cluster the wait was most of the
 # test's time, so the test checks from 5 s on.
 PROFILE = ["--profile", "workflow/profiles/slurm", "--slurm-init-seconds-before-status-checks", "5"]
-# Twin runs simulated through sbatch + srun here; the others are taken from the local workflow's
-# finished runs when tests/test_workflow.py made them in this session (it runs first: conftest).
-# One run is enough to show that srun launches the simulation and that its result equals the
-# local one (two, until 2026-12-16: a minute more of the suite for the same check).
-RESIMULATED = ("fast_LOVIS_fill0.6",)
+# The twin run whose metrics are recomputed through sbatch here (the observation job); until
+# 2026-12-17 this run was simulated here as well, through sbatch and srun: 4 min of the suite on
+# a machine three times slower than usual, for a launch the failure test's channel run also
+# makes (through the same dcmdt.cluster launcher), and a run that equalled the local one.
+REOBSERVED = "fast_LOVIS_fill0.6"
 # The channel sweep's finished run of the failed-job test, taken from the local channel sweep
 # when tests/test_channel_lammps.py made it in this session (else simulated here)
 CHANNEL_DONE = "results/test/channel/nu1.0e-04_L0.81_V10_old"
@@ -68,15 +70,14 @@ def repo(cluster, tmp_path_factory):
     done = sorted(local.glob("*.done")) if local.exists() else []
     if len(done) == 8:             # the local workflow's 8 runs, complete
         for marker in done:
-            if marker.stem not in RESIMULATED:
-                dest = work / "results/test/twin_runs"
-                shutil.copytree(local / marker.stem, dest / marker.stem)
-                shutil.copy2(marker, dest / marker.name)
-                # and their metrics, and the measured sets' (their mtimes kept: up to date)
-                for kind in ("twin", "measured"):
-                    src = ROOT / "results/test/metrics" / kind / marker.stem
-                    if (src / "metrics.csv").exists():
-                        shutil.copytree(src, work / "results/test/metrics" / kind / marker.stem)
+            dest = work / "results/test/twin_runs"
+            shutil.copytree(local / marker.stem, dest / marker.stem)
+            shutil.copy2(marker, dest / marker.name)
+            # and their metrics, and the measured sets' (their mtimes kept: up to date)
+            for kind in ("twin", "measured"):
+                src = ROOT / "results/test/metrics" / kind / marker.stem
+                if (src / "metrics.csv").exists() and (kind, marker.stem) != ("twin", REOBSERVED):
+                    shutil.copytree(src, work / "results/test/metrics" / kind / marker.stem)
     if (ROOT / CHANNEL_DONE / "channel_metrics.json").exists():
         shutil.copytree(ROOT / CHANNEL_DONE, work / CHANNEL_DONE)
     return work
@@ -97,12 +98,11 @@ def test_every_job_goes_through_sbatch(slurm_run, repo):
     run, log = slurm_run
     assert run.returncode == 0, log[-5000:]
     ids = set(re.findall(r"SLURM jobid (\d+)", log, flags=re.I))
-    # the resimulated run, its metrics and the measured set's, the validation, the report and
-    # the regression check at least (the other runs' metrics are the local workflow's)
-    assert len(ids) >= 4 * len(RESIMULATED), log[-3000:]
-    assert ".snakemake/slurm_logs/rule_simulate/" in log    # each job's SLURM log, named
-    for cond in RESIMULATED:                 # simulated here, through srun
-        assert (repo / f"results/test/twin_runs/{cond}.done").exists()
+    # the re-observed run's metrics, the validation and the report at least (every job when
+    # the module runs alone)
+    assert len(ids) >= 3, log[-3000:]
+    assert ".snakemake/slurm_logs/rule_metrics_twin/" in log    # each job's SLURM log, named
+    assert (repo / f"results/test/metrics/twin/{REOBSERVED}/metrics.csv").exists()
 
 
 def test_outputs_equal_the_local_run(slurm_run, repo):

@@ -1,10 +1,12 @@
 # Config, design table and paths shared by the rules.
+import functools
 import json
 from pathlib import Path
 
 from snakemake.exceptions import WorkflowError
 
-from dcmdt.config import ConfigError, config_hash, load_config, typed_overrides
+from dcmdt.config import (ConfigError, config_hash, fluid_volume_ml, load_config,
+                          merge_overrides, resolve, typed_overrides)
 from dcmdt.validation import condition_named, design
 
 PROFILE = config.get("profile", "quick")
@@ -47,6 +49,26 @@ def simulate_args(cond, kind):
         for item in WF.get("truth_set", []):
             args += ["--set", item]
     return args
+
+
+@functools.cache
+def _longest_first():
+    def cost(name):
+        c = condition_named(WF, name)
+        run = {"speed": c.speed, "fluid": c.fluid, "fill": c.fill,
+               "duration_s": WF["duration_s"][c.speed]}
+        over = {k: v for k, v in OVERRIDES.items() if k != "workflow"}
+        cfg = load_config(PROFILE, merge_overrides(over, {"run": run}))
+        p = resolve(cfg)
+        return (p.run.duration_s + p.numerics.settle_s) / p.numerics.dt_s * fluid_volume_ml(cfg, c.fill)
+    return sorted(CONDITIONS, key=cost)
+
+
+def simulate_priority(cond):
+    """Longest first: a design point's rank by its run's cost (steps x fluid volume), so that
+    the slowest runs do not finish last beside an idle core (on the `test` workflow a slow
+    fill-0.8 run takes 1.5 times a slow fill-0.6 one)."""
+    return _longest_first().index(cond)
 
 
 def mpi_job(tasks):

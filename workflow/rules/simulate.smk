@@ -14,6 +14,7 @@ rule simulate:
     conda:
         "../envs/dcmdt.yaml"
     threads: RANKS
+    priority: lambda w: simulate_priority(w.cond)
     resources:
         mem_mb=SIM_RES["mem_mb"],
         runtime=SIM_RES["runtime_min"],
