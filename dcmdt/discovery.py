@@ -735,13 +735,13 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         for name in todo:
             c, m = cands[name], _mirror_of(cands[name])
             try:
-                runs_m = probe_runs({name: m}, 0, 1)[name]
-                v = snr_of(runs_m, m)
-                seeds = 1
-                if v < dc["signature_snr_refine"] and pairs > 1:    # refined as any signature
-                    for k, more in probe_runs({name: m}, 1, pairs)[name].items():
-                        runs_m[k] = runs_m[k] + more
-                    v, seeds = snr_of(runs_m, m), pairs
+                # at every pair seed at once: the mirrored signature decides between the two
+                # best, and whether one seed would do (its signal-to-noise) is itself a noisy
+                # reading — measured: the same single-seed mirror on two ranks instead of one
+                # read above signature_snr_refine, was not refined, and occlusion x 0.75 lost
+                # to timing; refined, it is named (test profile; docs/discovery.md)
+                runs_m = probe_runs({name: m}, 0, pairs)[name]
+                v, seeds = snr_of(runs_m, m), pairs
             except SimulationUnstable as exc:
                 mirrored[name] = {"probe": m, "unstable": str(exc)}
                 continue
