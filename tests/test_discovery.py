@@ -9,8 +9,9 @@ cost two runs each and mirrored pairs: `python benchmarks/discovery.py --profile
 whole library on all eleven; measured there: 11 of 11 named, none on the nulls;
 docs/discovery.md). All cases share one simulation directory: the baseline (the workflow's
 run of the same config, when tests/test_workflow.py left it), the three replicates, the three
-signature runs, and a mirrored probe where a candidate in contention has theta of the other
-sign than its probe; then the calibrated case costs one or two calibration runs. The truth is
+signature runs, and a mirrored probe (at two seeds, side by side) where a candidate in
+contention has theta of the other sign than its probe; then the calibrated case costs one or
+two calibration runs (each alone on both cores). The truth is
 read only to score (dcmdt.discovery_bench); the discovery never sees it.
 
 Measured (docs/discovery.md): every effect is named and every null case answers none. The
