@@ -60,14 +60,15 @@ def _longest_first():
         over = {k: v for k, v in OVERRIDES.items() if k != "workflow"}
         cfg = load_config(PROFILE, merge_overrides(over, {"run": run}))
         p = resolve(cfg)
-        return (p.run.duration_s + p.numerics.settle_s) / p.numerics.dt_s * fluid_volume_ml(cfg, c.fill)
+        steps = (p.run.duration_s + p.numerics.settle_s) / p.numerics.dt_s
+        return steps * fluid_volume_ml(cfg, c.fill)
     return sorted(CONDITIONS, key=cost)
 
 
 def simulate_priority(cond):
     """Longest first: a design point's rank by its run's cost (steps x fluid volume), so that
-    the slowest runs do not finish last beside an idle core (on the `test` workflow a slow
-    fill-0.8 run takes 1.5 times a slow fill-0.6 one)."""
+    the slowest runs do not finish last beside an idle core (a fill-0.8 run takes 1.3 times a
+    fill-0.6 one of the same wave on the `test` workflow, 1.7 times on `quick`)."""
     return _longest_first().index(cond)
 
 
