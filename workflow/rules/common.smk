@@ -17,6 +17,8 @@ try:
 except ConfigError as exc:
     raise WorkflowError(f"dcmdt config: {exc}")
 WF = CFG["workflow"]
+# the overrides a twin run takes (the workflow's own keys are not the run's)
+RUN_OVERRIDES = {k: v for k, v in OVERRIDES.items() if k != "workflow"}
 CONDITIONS = [c.name for c in design(WF)]
 RANKS = WF["ranks"]
 SIM_RES = WF["resources"]["simulate"]
@@ -40,9 +42,8 @@ def simulate_args(cond, kind):
     duration = WF["duration_s"][c.speed]
     if duration != "auto":
         args += ["--duration", str(duration)]
-    for key, value in OVERRIDES.items():   # --config overrides reach every run as --set
-        if key != "workflow":
-            args += ["--set", f"{key}={json.dumps(value)}"]
+    for key, value in RUN_OVERRIDES.items():   # --config overrides reach every run as --set
+        args += ["--set", f"{key}={json.dumps(value)}"]
     if kind == "truth":
         for effect in WF["truth_effects"]:
             args += ["--effect", effect]
@@ -57,8 +58,7 @@ def _longest_first():
         c = condition_named(WF, name)
         run = {"speed": c.speed, "fluid": c.fluid, "fill": c.fill,
                "duration_s": WF["duration_s"][c.speed]}
-        over = {k: v for k, v in OVERRIDES.items() if k != "workflow"}
-        cfg = load_config(PROFILE, merge_overrides(over, {"run": run}))
+        cfg = load_config(PROFILE, merge_overrides(RUN_OVERRIDES, {"run": run}))
         p = resolve(cfg)
         steps = (p.run.duration_s + p.numerics.settle_s) / p.numerics.dt_s
         return steps * fluid_volume_ml(cfg, c.fill)
