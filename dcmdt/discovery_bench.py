@@ -115,17 +115,17 @@ def score(cases: list[Path], profile: str, out: Path, runs: Path, log=print,
           library: tuple[str, ...] | None = None) -> dict:
     """Discover every case (sharing `runs`), score against the truth, one case after another,
     each with `jobs` cores: the first makes the shared runs (`jobs` at a time); a later case's
-    own runs (a mirrored probe, calibration points) come one or a few at a time and get the
-    idle cores as MPI ranks (`discovery.Simulator`). (Until 2026-12-17 the later cases ran two
+    own runs (a mirrored probe at its pair seeds, calibration points) come a few at a time, and
+    a batch smaller than `jobs` gets the idle cores as MPI ranks (`discovery.Simulator`). (Until 2026-12-17 the later cases ran two
     side by side with one core each, and a lone run waited for the other's lock with a core
     idle: measured in the suite's discovery, three lone one-rank runs in a row, 11.5 min on a
     machine ≈ 3.4× slower than usual.) Cases
     named in `name_only` are named without calibration runs (`dcmdt discover --name-only`);
     `library` restricts the candidates (`dcmdt discover --candidates`)."""
-    def verdict(case: Path, j: int) -> dict:
+    def verdict(case: Path) -> dict:
         try:
             return discovery.discover(case, profile, Path(out) / case.name, runs=runs, log=log,
-                                      jobs=j, calibrate=case.name not in name_only,
+                                      jobs=jobs, calibrate=case.name not in name_only,
                                       library=library)
         except Exception as exc:        # one failed case is a result, not the end of the table
             return {"effect": "error", "error": f"{type(exc).__name__}: {exc}", "parameters": {},
@@ -133,7 +133,7 @@ def score(cases: list[Path], profile: str, out: Path, runs: Path, log=print,
                     "tss_noise_floor_total": None, "calibrated": False,
                     "simulator_runs": {"total": None, "run_this_call": None},
                     "wall_seconds": None}
-    verdicts = {case: verdict(case, jobs) for case in cases}
+    verdicts = {case: verdict(case) for case in cases}
     return table([(case.name, truth_of(case), verdicts[case]) for case in cases])
 
 
