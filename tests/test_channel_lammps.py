@@ -1,6 +1,6 @@
 """The 2D channel in real LAMMPS (issue 7), through its Snakemake target: the `test`
-profile's sweep, the old and the new wave side by side (2 waves each at V_w = 10 cm/s,
-nu = 1e-4 m^2/s, L = 8.1 mm; about 2 min on 2 cores). The old wave's run is checked against
+profile's sweep, the old and the new wave side by side (one wave each at V_w = 10 cm/s,
+nu = 1e-4 m^2/s, L = 8.1 mm; about 1 min on 2 cores, 3.5 min on a machine three times slower). The old wave's run is checked against
 conservation and the wave's own definition, the sweep's outputs against what the issue asks of
 channel_metrics.json and the report section."""
 from __future__ import annotations
@@ -99,7 +99,7 @@ def test_pockets_lift_by_the_target_in_the_waves_order(channel_run):
     assert status["uplift_m"] == pytest.approx(0.01, rel=0.15)
     th = pd.read_csv(out / "thermo.csv")
     w = status["parameters"]["wave"]
-    settle = status["parameters"]["physics"]["settle_s"]
+    settle = status["settle_steps"] * status["dt_s"]
     first = th[(th.time_s > settle) & (th.time_s < settle + w["period_s"])]
     t_peak = [first.time_s.iloc[int(np.argmax(first[f"lift_{k}_m"].to_numpy()))] - settle
               for k in range(1, 9)]

@@ -165,3 +165,25 @@ def test_channel_geometry_has_no_overlaps_and_counts():
     assert ((p.tracer == 1) == in0).all()
     assert (p.tracer == 2).sum() > 0
     assert p.bonds[:, 0].max() == len(p.bond_length_m)
+
+
+@pytest.mark.parametrize("override", [{}, {"channel": {"run": {"wave_speed_m_s": 0.2}}},
+                                      {"channel": {"run": {"output_interval_s": 0.07}}}])
+def test_frames_fall_on_the_wave_start_and_every_wave_end(override):
+    """The clock of a channel run (dcmdt.channel.lammps.clock): frames every `output_every`
+    steps from step 0 land on the end of the settling and of every wave; the time step is never
+    longer than the stable one and at most one part in `output_every` shorter."""
+    from dcmdt.channel.lammps import clock
+    from dcmdt.channel.setup import channel_run
+    from dcmdt.config import load_config
+
+    r = channel_run(load_config("test", override))
+    c = clock(r.geometry, r.physics, r.wave, 3, r.output_interval_s)
+    stable = r.physics.dt_s(r.geometry)
+    assert stable * (1 - 1 / c.output_every) <= c.dt_s <= stable
+    assert c.settle % c.output_every == 0 and c.per_wave % c.output_every == 0
+    assert c.per_wave * c.dt_s == pytest.approx(r.wave.period_s, rel=1e-12)
+    assert c.total == c.settle + 3 * c.per_wave
+    assert abs(c.settle_s - r.physics.settle_s) <= c.output_every * c.dt_s / 2
+    assert c.output_every * c.dt_s == pytest.approx(r.wave.period_s / round(
+        r.wave.period_s / r.output_interval_s), rel=1e-12)

@@ -25,5 +25,5 @@ channel:
   run:
     waves: 2                           # two waves at V_w = 10 cm/s (about 2 min on one core)
   sweep:
-    waves: 2                           # the old and the new wave side by side (~2 min, 2 cores)
+    waves: 1                           # the old and the new wave side by side, one wave each (~1 min, 2 cores)
     runs: [{}, {wave: new}]

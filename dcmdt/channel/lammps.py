@@ -9,6 +9,7 @@ deleted (`fix evaporate`) and counted.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -69,6 +70,38 @@ class ChannelPhysics:
         return min(self.cfl * h / self.c0_m_s, min(0.125 * h * h / nu for nu in nus))
 
 
+@dataclass(frozen=True)
+class ChannelClock:
+    """The run's steps: the stable time step shortened (by less than one part in the steps of
+    an output interval) so that each output interval is a whole number of steps and each wave
+    a whole number of output intervals, and the settling rounded to whole output intervals. A
+    frame then falls on the wave's start and on the end of every wave, where the analyses read
+    the tracer counts (before, with 417 steps per 0.05 s frame and 16,667 per wave, the last
+    frame fell short of the last wave's end and the analyses used one wave fewer than ran)."""
+    dt_s: float
+    output_every: int              # steps per output interval
+    settle: int                    # settling steps
+    per_wave: int                  # steps per wave
+    waves: float
+
+    @property
+    def settle_s(self) -> float:
+        return self.settle * self.dt_s
+
+    @property
+    def total(self) -> int:
+        return self.settle + int(round(self.waves * self.per_wave))
+
+
+def clock(g: ChannelGeometry, phys: "ChannelPhysics", wave: ChannelWave, waves: float,
+          output_every_s: float) -> ChannelClock:
+    intervals = max(1, round(wave.period_s / output_every_s))      # output intervals per wave
+    interval = wave.period_s / intervals
+    k = math.ceil(interval / phys.dt_s(g) - 1e-9)
+    return ChannelClock(interval / k, k, k * max(1, round(phys.settle_s / interval)),
+                        k * intervals, waves)
+
+
 def write_data(path: Path, g: ChannelGeometry, p: ChannelParticles, phys: ChannelPhysics) -> None:
     """atom_style hybrid sph angle: id type x y z rho esph cv molecule. Molecule = pocket + 1
     for membrane particles, 100 + tracer group for tracers (0 for the rest of the fluid)."""
@@ -116,11 +149,11 @@ def _state_expression(column: np.ndarray, row: str = "v_row") -> str:
 def input_script(g: ChannelGeometry, p: ChannelParticles, phys: ChannelPhysics,
                  wave: ChannelWave, waves: int, output_every_s: float, seed: int) -> str:
     fs = g.fluid_spacing_m
-    h, dt = phys.h_m(g), phys.dt_s(g)
+    h = phys.h_m(g)
+    c = clock(g, phys, wave, waves, output_every_s)
+    dt, out_every, settle = c.dt_s, c.output_every, c.settle
     rstar = phys.repulsion_range_over_spacing * fs
     K = phys.repulsion_k(g)
-    steps = int(round(waves * wave.period_s / dt))
-    out_every = max(1, int(round(output_every_s / dt)))
     table = wave.table()
     fluid_types = "1 5" if phys.tracer_nu_m2_s else "1"
     x_out = (g.n_last + 0.5) * g.pocket_length_m + fs
@@ -128,7 +161,7 @@ def input_script(g: ChannelGeometry, p: ChannelParticles, phys: ChannelPhysics,
          "boundary f f p", "atom_style hybrid sph angle", "atom_modify map array",
          "read_data system.data", "fix inertia all property/atom rmass ghost yes",
          f"set type 1*{5 if phys.tracer_nu_m2_s else 4} mass {phys.rho0_kg_m3 * fs ** 2:.6e}",
-         f"comm_modify vel yes cutoff {1.25 * max(h, 3 * fs):.6e}", f"timestep {dt:.8g}",
+         f"comm_modify vel yes cutoff {1.25 * max(h, 3 * fs):.6e}", f"timestep {dt!r}",
          "bond_style nonlinear"]
     for t, r0 in enumerate(p.bond_length_m, start=1):
         L.append(f"bond_coeff {t} {phys.bond_eps_j:.6e} {r0:.7g} "
@@ -161,8 +194,9 @@ def input_script(g: ChannelGeometry, p: ChannelParticles, phys: ChannelPhysics,
           f"group fluid type {fluid_types}", f"group mobile type {DRIVEN} {PASSIVE}",
           "group tracer molecule 101 102", "group tracer0 molecule 101",
           "group tracer5 molecule 102",
-          f"variable tw equal (step*dt>{phys.settle_s:.10g})*(step*dt-{phys.settle_s:.10g})",
-          f"variable row equal (step*dt>{phys.settle_s:.10g})*(floor(v_tw/{wave.subperiod_s:.10g})-"
+          # wave time, counted in steps from the end of the settling
+          f"variable tw equal (step>{settle})*(step-{settle})*dt",
+          f"variable row equal (step>{settle})*(floor(v_tw/{wave.subperiod_s:.10g})-"
           f"{table.shape[0]}*floor(v_tw/{wave.subperiod_s * table.shape[0]:.10g}))"]
     L += [f"group pocket{k} molecule {k + 1}" for k in range(g.n_last + 1)]
     # the wave pushes each pocket's membrane with the weight cos^2(pi (x0 - x_k) / b) of the
@@ -179,7 +213,7 @@ def input_script(g: ChannelGeometry, p: ChannelParticles, phys: ChannelPhysics,
     L += [f"variable rowp equal v_row-1+{table.shape[0]}*(v_row==0)",
           f"variable started equal v_tw>={wave.subperiod_s:.10g}",
           f"variable frac equal v_tw/{wave.subperiod_s:.10g}-floor(v_tw/{wave.subperiod_s:.10g})",
-          "variable blend equal (step*dt>" f"{phys.settle_s:.10g})*v_frac*v_frac*(3-2*v_frac)"]
+          f"variable blend equal (step>{settle})*v_frac*v_frac*(3-2*v_frac)"]
     for k in range(g.n_last + 1):
         cur, prev = _state_expression(table[:, k]), _state_expression(table[:, k], "v_rowp")
         prev = f"v_started*({prev})"
@@ -220,9 +254,8 @@ def input_script(g: ChannelGeometry, p: ChannelParticles, phys: ChannelPhysics,
           f"dump membrane mobile custom {out_every} frames/membrane.*.txt id mol x y",
           ]
     # damped settling (waves start after it: the row variable counts from the settled state)
-    settle = int(round(phys.settle_s / dt))
     gamma = phys.settle_damping_per_s * phys.rho0_kg_m3 * fs ** 2
     L += [f"fix settle all viscous {gamma:.6e}", f"run {settle // 2}", "unfix settle",
           f"fix settle all viscous {0.1 * gamma:.6e}", f"run {settle - settle // 2}", "unfix settle",
-          f"run {steps}", 'print "DCMDT_DONE"']
+          f"run {c.total - settle}", 'print "DCMDT_DONE"']
     return "\n".join(L) + "\n"

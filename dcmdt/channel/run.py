@@ -28,7 +28,7 @@ from ..jsonio import write_json
 from ..runner import Progress, SimulationUnstable, code_provenance
 from . import analysis as an
 from .geometry import ChannelGeometry, build
-from .lammps import COMPRESSED, ChannelPhysics, input_script, write_data
+from .lammps import COMPRESSED, ChannelPhysics, clock, input_script, write_data
 from .wave import ChannelWave
 
 THERMO = ("step", "time_s", "atoms", "fluid", "deleted", "rho_min", "rho_max",
@@ -105,10 +105,13 @@ def reusable(out: Path, cfg_hash: str) -> tuple[bool, str]:
     if not out.exists():
         return False, "started"
     status = json.loads(path.read_text()) if path.exists() else {}
-    if status.get("status") == "complete" and status.get("config_hash") == cfg_hash:
+    complete = status.get("status") == "complete"
+    if complete and status.get("config_hash") == cfg_hash and "settle_steps" in status:
         return True, "complete already (same config hash): analysed, not rerun"
-    why = (f"status {status.get('status', 'absent')}" if status.get("status") != "complete"
-           else f"complete run of config hash {status.get('config_hash')}, wanted {cfg_hash}")
+    why = (f"status {status.get('status', 'absent')}" if not complete
+           else f"complete run of config hash {status.get('config_hash')}, wanted {cfg_hash}"
+           if status.get("config_hash") != cfg_hash
+           else "complete run made before the wave-aligned frames (its last wave unread)")
     shutil.rmtree(out)
     return False, f"started afresh ({why} discarded)"
 
@@ -125,16 +128,16 @@ def run_channel(r: ChannelRun, out: Path, ranks: int = 1, quiet: bool = False,
     write_data(out / "system.data", g, particles, phys)
     (out / "in.lmp").write_text(input_script(g, particles, phys, wave, r.waves,
                                              r.output_interval_s, r.seed))
-    dt = phys.dt_s(g)
-    settle = int(round(phys.settle_s / dt)) // 2 * 2
-    total = settle + int(round(r.waves * wave.period_s / dt))
+    c = clock(g, phys, wave, r.waves, r.output_interval_s)
+    dt, settle, total = c.dt_s, c.settle, c.total
     n0 = particles.fluid_particles
     status = {"status": "running", "config_hash": config_hash(config or r.to_dict()),
               **code_provenance(), "parameters": r.to_dict(), "ranks": ranks,
               "fluid_particles": n0, "membrane_particles": int((particles.atom_type != 1).sum()),
               "tracers": {str(k): int((particles.tracer == i + 1).sum())
                           for i, k in enumerate(r.tracer_pockets)},
-              "dt_s": dt, "total_steps": total, "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
+              "dt_s": dt, "total_steps": total, "settle_steps": settle,
+              "output_every_steps": c.output_every, "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
     write_json(out / "run.json", status)
     log = open(out / "simulate.log", "a")
     progress = Progress(log, total, dt, settle, 0, quiet)
@@ -200,16 +203,16 @@ def analyse(out: Path) -> dict:
     wave = ChannelWave(**{k: par["wave"][k] for k in ("n_last", "subperiod_s",
                                                          "pocket_length_m", "wave")})
     phys = par["physics"]
-    dt, settle_s = status["dt_s"], phys["settle_s"]
+    dt, settle = status["dt_s"], status["settle_steps"]
     b, n_last = g.pocket_length_m, g.n_last
     result = {"parameters": par, "tracer_groups": {}}
     for grp, pocket in enumerate(par["tracer_pockets"], start=1):
         n_p = status["tracers"][str(pocket)]
         t, xf, counts = [], [], []
         for step, a in _frames(out, "fluid"):
-            time_s = step * dt - settle_s
-            if time_s < -1e-9:
+            if step < settle:
                 continue
+            time_s = (step - settle) * dt
             sel = a[a[:, 1] == 100 + grp]
             gone = n_p - len(sel)                      # deleted: at x_{N+1} = (N + 1) b
             x = np.concatenate([sel[:, 2], np.full(gone, (n_last + 1) * b)])
