@@ -25,6 +25,13 @@ def simulate(out: Path, *args: str) -> dict:
     return json.loads((out / "run.json").read_text())
 
 
+def start_simulation(out: Path, *args: str) -> subprocess.Popen:
+    """`dcmdt simulate` in the background (a one-rank run beside another on the second core);
+    wait() on it returns its exit status."""
+    return subprocess.Popen([sys.executable, "-m", "dcmdt.cli", "simulate", "--quiet", *args,
+                             "--out", str(out)], cwd=ROOT, stdout=subprocess.DEVNULL)
+
+
 @pytest.fixture(scope="session")
 def runs_dir(tmp_path_factory) -> Path:
     return tmp_path_factory.mktemp("runs")

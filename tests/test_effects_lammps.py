@@ -4,6 +4,7 @@ Runs without a wave hold the wave back with `motility.start_s` (the fluid settle
 """
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -16,7 +17,7 @@ from dcmdt.config import load_config, resolve
 from dcmdt.effects import effect_override
 from dcmdt.trajectory import read_dump
 
-from .conftest import simulate
+from .conftest import simulate, start_simulation
 
 pytestmark = pytest.mark.lammps
 
@@ -56,24 +57,33 @@ def test_every_extension_off_gives_the_baseline_run_bit_for_bit(runs_dir):
         assert np.array_equal(x.velocity_m_s, y.velocity_m_s)
 
 
-def test_timing_offset_shifts_the_achieved_wall_motion(fast_run, runs_dir):
-    base, _ = fast_run
-    out = runs_dir / "fx_offset"
+@pytest.fixture(scope="module")
+def late_and_weak(runs_dir):
+    """One run with both schedule effects, the wave 0.5 s late and its contractions x 0.8:
+    the offset moves every target in time, the scale multiplies the contractions only (the
+    relaxation stays at -0.2), so each effect is read where the other does not act."""
+    out = runs_dir / "fx_offset_scaled"
     simulate(out, "--profile", "test", "--speed", "fast", "--duration", "5.5", "--ranks", "2",
-             "--effect", "timing_offset_s=0.5")
-    for seg, level, rising in ((1, -0.1, False), (1, 0.3, True), (2, -0.1, False)):
-        shift = _crossing(out, seg, level, rising) - _crossing(base, seg, level, rising)
+             "--effect", "timing_offset_s=0.5", "--effect", "occlusion_scale=0.8")
+    return out
+
+
+def test_timing_offset_shifts_the_achieved_wall_motion(fast_run, late_and_weak):
+    """Relaxations cross -0.1 0.5 s later; segment 1's contraction crosses its midpoint (-0.2
+    to +0.6 in the baseline, to +0.48 at scale 0.8) 0.5 s later: a smoothstep and the wall's
+    linear response to it reach half their amplitude at the same time whatever the amplitude."""
+    base, _ = fast_run
+    for seg, level, scaled, rising in ((1, -0.1, -0.1, False), (1, 0.2, 0.14, True),
+                                       (2, -0.1, -0.1, False)):
+        shift = _crossing(late_and_weak, seg, scaled, rising) - _crossing(base, seg, level, rising)
         assert shift == pytest.approx(0.5, abs=0.03), (seg, level)
 
 
-def test_occlusion_scale_scales_the_achieved_peak(fast_run, runs_dir):
+def test_occlusion_scale_scales_the_achieved_peak(fast_run, late_and_weak):
     base, _ = fast_run
-    out = runs_dir / "fx_occlusion"
-    simulate(out, "--profile", "test", "--speed", "fast", "--duration", "5", "--ranks", "2",
-             "--effect", "occlusion_scale=0.8")
     peak = lambda d: pd.read_csv(d / "wall_displacement.csv").query("segment == 1").occlusion.max()
-    assert peak(out) == pytest.approx(0.48, abs=0.03)
-    assert peak(out) / peak(base) == pytest.approx(0.8, abs=0.04)
+    assert peak(late_and_weak) == pytest.approx(0.48, abs=0.03)
+    assert peak(late_and_weak) / peak(base) == pytest.approx(0.8, abs=0.04)
 
 
 def _hydrostatic_com_x(p, volume_m3):
@@ -154,13 +164,20 @@ ADAPTIVE = ("--profile", "test", "--ranks", "1", *AT_REST, "--effect", "adaptive
 
 
 @pytest.fixture(scope="module")
-def adaptive_run(runs_dir):
-    out = runs_dir / "fx_adaptive"
-    return out, simulate(out, *ADAPTIVE)
+def adaptive_runs(runs_dir):
+    """The adaptive-tone run at rest (one rank), and beside it on the other core the same run
+    killed after its first settling stage and resumed."""
+    from .test_engine_lammps import _kill_after_checkpoint
+    ref, out = runs_dir / "fx_adaptive", runs_dir / "fx_adaptive_resumed"
+    ref_proc = start_simulation(ref, *ADAPTIVE)
+    _kill_after_checkpoint(out, list(ADAPTIVE), 0)      # after the first settling stage
+    resumed = simulate(out, *ADAPTIVE, "--resume")
+    assert ref_proc.wait(timeout=1800) == 0
+    return ref, json.loads((ref / "run.json").read_text()), out, resumed
 
 
-def test_adaptive_tone_leaves_no_air_gap(adaptive_run):
-    out, run = adaptive_run
+def test_adaptive_tone_leaves_no_air_gap(adaptive_runs):
+    out, run, _, _ = adaptive_runs
     p = _params("adaptive_tone=true")
     R0, s = p.geometry.lumen_radius_m, p.numerics.fluid_spacing_m
     tone = run["adaptive_tone"]
@@ -188,16 +205,12 @@ def test_adaptive_tone_leaves_no_air_gap(adaptive_run):
     assert wall["occlusion"].abs().max() < 0.03
 
 
-def test_adaptive_tone_resumes_with_its_tone(adaptive_run, runs_dir):
+def test_adaptive_tone_resumes_with_its_tone(adaptive_runs):
     """The tone the controller reached is state the restart files do not hold (a LAMMPS
     variable): killed during the adaptation and resumed, the run must carry it on and, on one
     rank, write exactly the frames of the uninterrupted run."""
     import gzip
-    from .test_engine_lammps import _kill_after_checkpoint
-    ref, meta = adaptive_run
-    out = runs_dir / "fx_adaptive_resumed"
-    _kill_after_checkpoint(out, list(ADAPTIVE), 0)      # after the first settling stage
-    resumed = simulate(out, *ADAPTIVE, "--resume")
+    ref, meta, out, resumed = adaptive_runs
     assert 0 < resumed["resumed_from_step"] < round(meta["parameters"]["numerics"]["settle_s"]
                                                      / meta["parameters"]["numerics"]["dt_s"])
     assert resumed["adaptive_tone"] == meta["adaptive_tone"]

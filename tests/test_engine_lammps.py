@@ -21,7 +21,7 @@ from dcmdt.config import load_config, resolve
 from dcmdt.motility import schedule_for
 from dcmdt.trajectory import read_dump
 
-from .conftest import ROOT, simulate
+from .conftest import ROOT, simulate, start_simulation
 
 pytestmark = pytest.mark.lammps
 
@@ -168,9 +168,7 @@ def test_resumed_one_rank_run_is_bit_identical(runs_dir):
     args = ["--profile", "test", "--speed", "fast", "--duration", "1.0",
             "--set", "run.checkpoint_interval_s=0.25", "--ranks", "1"]
     # the reference on one core while the interrupted run goes on the other (independent runs)
-    ref_proc = subprocess.Popen([sys.executable, "-m", "dcmdt.cli", "simulate", "--quiet", *args,
-                                 "--out", str(runs_dir / "bit_ref")], cwd=ROOT,
-                                stdout=subprocess.DEVNULL)
+    ref_proc = start_simulation(runs_dir / "bit_ref", *args)
     out = runs_dir / "bit_resumed"
     n = resolve(load_config("test")).numerics
     settle = round(n.settle_s / n.dt_s)
