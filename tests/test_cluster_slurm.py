@@ -116,17 +116,19 @@ def test_outputs_equal_the_local_run(slurm_run, repo):
 
 
 def test_a_failed_job_is_reported_and_the_rerun_keeps_what_finished(slurm_run, repo):
-    """The channel sweep with an unstable run (nu = 1e-6 m^2/s at 1 mm spacing) beside a
-    finished one (the local sweep's, copied in): the failure names the rule and its log and
-    the simulation's own message, the finished run is left as it was; dropping the unstable
-    run, the re-run does not recompute the finished one."""
+    """The channel sweep with an unstable run (nu = 1e-6 m^2/s at 1 mm spacing, the wave at
+    1 m/s: fluid escapes through the torn membrane within 0.1 s of wave, ~25 s on a slow
+    machine; at 10 cm/s it took ~65 s to drift in density) beside a finished one (the local
+    sweep's, copied in): the failure names the rule and its log and the simulation's own
+    message, the finished run is left as it was; dropping the unstable run, the re-run does
+    not recompute the finished one."""
     bad = ["--keep-going", "channel", "--config", "profile=test",
-           "channel={sweep: {runs: [{}, {nu_m2_s: 1.0e-6}]}}"]
+           "channel={sweep: {runs: [{}, {nu_m2_s: 1.0e-6, wave_speed_m_s: 1.0}]}}"]
     first = _snakemake(repo, *bad, timeout=1200)
     out = first.stdout + first.stderr
     assert first.returncode != 0
     assert "Error in rule channel_run" in out and "nu1.0e-06" in out
-    log = repo / "logs/test/channel/nu1.0e-06_L0.81_V10_old.log"
+    log = repo / "logs/test/channel/nu1.0e-06_L0.81_V100_old.log"
     assert "simulation stopped" in log.read_text()
     done = repo / CHANNEL_DONE / "channel_metrics.json"
     stamp = done.stat().st_mtime
