@@ -40,7 +40,7 @@ def test_bad_sweep_stops_with_the_key():
 
 def test_run_directory_rule(tmp_path):
     """Complete and of this config: kept. Part-way (killed), of another config, or made before
-    the frames fell on the wave ends (no `settle_steps`: its last wave would go unread):
+    the frames fell on the wave ends (no `wave_end_steps`: its last wave would go unread):
     discarded, so that a partial run is never taken for a complete one."""
     run = tmp_path / "r"
     assert reusable(run, "abc") == (False, "started")
@@ -50,7 +50,7 @@ def test_run_directory_rule(tmp_path):
     assert not keep and not run.exists() and "last wave unread" in why
     run.mkdir()
     (run / "run.json").write_text(json.dumps({"status": "complete", "config_hash": "abc",
-                                              "settle_steps": 2502}))
+                                              "wave_end_steps": [2500, 19167]}))
     assert reusable(run, "abc")[0] and run.exists()
     keep, why = reusable(run, "xyz")
     assert not keep and not run.exists() and "config hash abc" in why

@@ -170,20 +170,27 @@ def test_channel_geometry_has_no_overlaps_and_counts():
 @pytest.mark.parametrize("override", [{}, {"channel": {"run": {"wave_speed_m_s": 0.2}}},
                                       {"channel": {"run": {"output_interval_s": 0.07}}}])
 def test_frames_fall_on_the_wave_start_and_every_wave_end(override):
-    """The clock of a channel run (dcmdt.channel.lammps.clock): frames every `output_every`
-    steps from step 0 land on the end of the settling and of every wave; the time step is never
-    longer than the stable one and at most one part in `output_every` shorter."""
-    from dcmdt.channel.lammps import clock
+    """The frame schedule of a channel run (dcmdt.channel.lammps): every output interval, and
+    on the settling's end and every wave's end (within one step of j T_w), at the stable time
+    step; the dump's next-step expression, evaluated as LAMMPS does after each frame, visits
+    exactly those steps."""
+    from dcmdt.channel.lammps import _frame_schedule, clock
     from dcmdt.channel.setup import channel_run
     from dcmdt.config import load_config
 
     r = channel_run(load_config("test", override))
     c = clock(r.geometry, r.physics, r.wave, 3, r.output_interval_s)
-    stable = r.physics.dt_s(r.geometry)
-    assert stable * (1 - 1 / c.output_every) <= c.dt_s <= stable
-    assert c.settle % c.output_every == 0 and c.per_wave % c.output_every == 0
-    assert c.per_wave * c.dt_s == pytest.approx(r.wave.period_s, rel=1e-12)
-    assert c.total == c.settle + 3 * c.per_wave
-    assert abs(c.settle_s - r.physics.settle_s) <= c.output_every * c.dt_s / 2
-    assert c.output_every * c.dt_s == pytest.approx(r.wave.period_s / round(
-        r.wave.period_s / r.output_interval_s), rel=1e-12)
+    assert c.dt_s == r.physics.dt_s(r.geometry)
+    assert c.wave_ends[0] == c.settle and c.wave_ends[-1] == c.total and len(c.wave_ends) == 4
+    for j, e in enumerate(c.wave_ends):
+        assert abs((e - c.settle) * c.dt_s - j * r.wave.period_s) <= c.dt_s
+    expr = _frame_schedule(c)
+    step, visited = 0, [0]
+    while True:
+        step = int(eval(expr, {"floor": math.floor, "step": step,
+                               "ternary": lambda x, y, z: y if x else z}))
+        if step > c.total:
+            break
+        visited.append(step)
+    expected = sorted(set(range(0, c.total + 1, c.output_every)) | set(c.wave_ends))
+    assert visited == expected

@@ -78,7 +78,8 @@ class FrontFit:
 
 
 def front_velocity(t_s: np.ndarray, x_front_m: np.ndarray, period_s: float,
-                   min_waves: int = 3, slope_change: float = 0.2) -> FrontFit:
+                   min_waves: int = 3, slope_change: float = 0.2,
+                   slack_s: float = 0.0) -> FrontFit:
     """u_F: least-squares slope through the origin of x_F at t = j T_w over the initial
     linear part of the run (the paper's convention, section 3.3).
 
@@ -88,9 +89,10 @@ def front_velocity(t_s: np.ndarray, x_front_m: np.ndarray, period_s: float,
     Detection: a continuous two-piece line with its knee after wave k (k >= `min_waves`,
     at least two waves after it) is fitted for every k; the best knee is taken when the two
     slopes differ by more than `slope_change` (relative) and the knee removes at least half of
-    the one-line misfit."""
+    the one-line misfit. A wave counts as complete when the run reaches its end within
+    `slack_s` (a run's waves end on whole time steps: within one step of j T_w)."""
     t_s, x_front_m = np.asarray(t_s, float), np.asarray(x_front_m, float)
-    n_waves = int(math.floor(t_s[-1] / period_s + 1e-9))
+    n_waves = int(math.floor((t_s[-1] + slack_s) / period_s + 1e-9))
     if n_waves < 1:
         raise ValueError(f"run of {t_s[-1]:g} s holds no complete wave of {period_s:g} s")
     tj = np.arange(1, n_waves + 1) * period_s

@@ -9,7 +9,6 @@ deleted (`fix evaporate`) and counted.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -72,34 +71,37 @@ class ChannelPhysics:
 
 @dataclass(frozen=True)
 class ChannelClock:
-    """The run's steps: the stable time step shortened (by less than one part in the steps of
-    an output interval) so that each output interval is a whole number of steps and each wave
-    a whole number of output intervals, and the settling rounded to whole output intervals. A
-    frame then falls on the wave's start and on the end of every wave, where the analyses read
-    the tracer counts (before, with 417 steps per 0.05 s frame and 16,667 per wave, the last
-    frame fell short of the last wave's end and the analyses used one wave fewer than ran)."""
+    """The run's steps at the stable time step: the settling, the waves and the steps of an
+    output interval, each rounded to whole steps. Frames are written every `output_every` steps
+    and, besides, on the wave's start and on the end of every wave (`wave_ends`), where the
+    analyses read the tracer counts: before 2026-12-17 only every 417 steps, and a wave was
+    16,667 steps of 1.2e-4 s, so the last frame fell short of the last wave's end and the
+    analyses used one wave fewer than had run. The extra frames leave the dynamics as they were
+    (the dumps' schedule does not act on the integration)."""
     dt_s: float
     output_every: int              # steps per output interval
     settle: int                    # settling steps
-    per_wave: int                  # steps per wave
-    waves: float
-
-    @property
-    def settle_s(self) -> float:
-        return self.settle * self.dt_s
-
-    @property
-    def total(self) -> int:
-        return self.settle + int(round(self.waves * self.per_wave))
+    total: int                     # all steps
+    wave_ends: tuple[int, ...]     # the settling's end and the end of every whole wave
 
 
 def clock(g: ChannelGeometry, phys: "ChannelPhysics", wave: ChannelWave, waves: float,
           output_every_s: float) -> ChannelClock:
-    intervals = max(1, round(wave.period_s / output_every_s))      # output intervals per wave
-    interval = wave.period_s / intervals
-    k = math.ceil(interval / phys.dt_s(g) - 1e-9)
-    return ChannelClock(interval / k, k, k * max(1, round(phys.settle_s / interval)),
-                        k * intervals, waves)
+    dt = phys.dt_s(g)
+    settle = int(round(phys.settle_s / dt))
+    ends = tuple(settle + int(round(j * wave.period_s / dt)) for j in range(int(waves) + 1))
+    return ChannelClock(dt, max(1, int(round(output_every_s / dt))), settle,
+                        settle + int(round(waves * wave.period_s / dt)), ends)
+
+
+def _frame_schedule(c: ChannelClock) -> str:
+    """An equal-style expression of the next step to dump after `step`: the next multiple of
+    the output interval, or the first wave end before it."""
+    nxt = f"(floor(step/{c.output_every})+1)*{c.output_every}"
+    expr = nxt
+    for e in reversed(c.wave_ends):
+        expr = f"ternary((step<{e})*({e}<{nxt}),{e},{expr})"
+    return expr
 
 
 def write_data(path: Path, g: ChannelGeometry, p: ChannelParticles, phys: ChannelPhysics) -> None:
@@ -161,7 +163,7 @@ def input_script(g: ChannelGeometry, p: ChannelParticles, phys: ChannelPhysics,
          "boundary f f p", "atom_style hybrid sph angle", "atom_modify map array",
          "read_data system.data", "fix inertia all property/atom rmass ghost yes",
          f"set type 1*{5 if phys.tracer_nu_m2_s else 4} mass {phys.rho0_kg_m3 * fs ** 2:.6e}",
-         f"comm_modify vel yes cutoff {1.25 * max(h, 3 * fs):.6e}", f"timestep {dt!r}",
+         f"comm_modify vel yes cutoff {1.25 * max(h, 3 * fs):.6e}", f"timestep {dt:.8g}",
          "bond_style nonlinear"]
     for t, r0 in enumerate(p.bond_length_m, start=1):
         L.append(f"bond_coeff {t} {phys.bond_eps_j:.6e} {r0:.7g} "
@@ -194,9 +196,8 @@ def input_script(g: ChannelGeometry, p: ChannelParticles, phys: ChannelPhysics,
           f"group fluid type {fluid_types}", f"group mobile type {DRIVEN} {PASSIVE}",
           "group tracer molecule 101 102", "group tracer0 molecule 101",
           "group tracer5 molecule 102",
-          # wave time, counted in steps from the end of the settling
-          f"variable tw equal (step>{settle})*(step-{settle})*dt",
-          f"variable row equal (step>{settle})*(floor(v_tw/{wave.subperiod_s:.10g})-"
+          f"variable tw equal (step*dt>{phys.settle_s:.10g})*(step*dt-{phys.settle_s:.10g})",
+          f"variable row equal (step*dt>{phys.settle_s:.10g})*(floor(v_tw/{wave.subperiod_s:.10g})-"
           f"{table.shape[0]}*floor(v_tw/{wave.subperiod_s * table.shape[0]:.10g}))"]
     L += [f"group pocket{k} molecule {k + 1}" for k in range(g.n_last + 1)]
     # the wave pushes each pocket's membrane with the weight cos^2(pi (x0 - x_k) / b) of the
@@ -213,7 +214,7 @@ def input_script(g: ChannelGeometry, p: ChannelParticles, phys: ChannelPhysics,
     L += [f"variable rowp equal v_row-1+{table.shape[0]}*(v_row==0)",
           f"variable started equal v_tw>={wave.subperiod_s:.10g}",
           f"variable frac equal v_tw/{wave.subperiod_s:.10g}-floor(v_tw/{wave.subperiod_s:.10g})",
-          f"variable blend equal (step>{settle})*v_frac*v_frac*(3-2*v_frac)"]
+          "variable blend equal (step*dt>" f"{phys.settle_s:.10g})*v_frac*v_frac*(3-2*v_frac)"]
     for k in range(g.n_last + 1):
         cur, prev = _state_expression(table[:, k]), _state_expression(table[:, k], "v_rowp")
         prev = f"v_started*({prev})"
@@ -250,8 +251,10 @@ def input_script(g: ChannelGeometry, p: ChannelParticles, phys: ChannelPhysics,
           "c_ncompressed c_vmax "
           f"v_ntracer0 v_ntracer5 {lifts}",
           "thermo_modify lost warn norm no flush yes", f"thermo {max(1, out_every // 5)}",
+          f"variable next_frame equal \"{_frame_schedule(c)}\"",
           f"dump fluid fluid custom {out_every} frames/fluid.*.txt id mol x y vx vy",
           f"dump membrane mobile custom {out_every} frames/membrane.*.txt id mol x y",
+          "dump_modify fluid every v_next_frame", "dump_modify membrane every v_next_frame",
           ]
     # damped settling (waves start after it: the row variable counts from the settled state)
     gamma = phys.settle_damping_per_s * phys.rho0_kg_m3 * fs ** 2

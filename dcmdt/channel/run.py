@@ -106,7 +106,7 @@ def reusable(out: Path, cfg_hash: str) -> tuple[bool, str]:
         return False, "started"
     status = json.loads(path.read_text()) if path.exists() else {}
     complete = status.get("status") == "complete"
-    if complete and status.get("config_hash") == cfg_hash and "settle_steps" in status:
+    if complete and status.get("config_hash") == cfg_hash and "wave_end_steps" in status:
         return True, "complete already (same config hash): analysed, not rerun"
     why = (f"status {status.get('status', 'absent')}" if not complete
            else f"complete run of config hash {status.get('config_hash')}, wanted {cfg_hash}"
@@ -137,7 +137,8 @@ def run_channel(r: ChannelRun, out: Path, ranks: int = 1, quiet: bool = False,
               "tracers": {str(k): int((particles.tracer == i + 1).sum())
                           for i, k in enumerate(r.tracer_pockets)},
               "dt_s": dt, "total_steps": total, "settle_steps": settle,
-              "output_every_steps": c.output_every, "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
+              "output_every_steps": c.output_every, "wave_end_steps": list(c.wave_ends),
+              "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
     write_json(out / "run.json", status)
     log = open(out / "simulate.log", "a")
     progress = Progress(log, total, dt, settle, 0, quiet)
@@ -220,7 +221,7 @@ def analyse(out: Path) -> dict:
             xf.append(an.front_penetration(x - pocket * b))
             counts.append(an.pocket_counts(sel[:, 2], n_last, b, gone))
         t, xf, counts = np.array(t), np.array(xf), np.array(counts)
-        fit = an.front_velocity(t, xf, wave.period_s)
+        fit = an.front_velocity(t, xf, wave.period_s, slack_s=dt)
         ends = [int(np.argmin(abs(t - j * wave.period_s))) for j in range(1, fit.waves_total + 1)]
         alpha = an.alpha_from_first_pocket(counts[ends, pocket], n_p, fit.waves_used)
         u_p = an.pouring_velocity(alpha, wave.speed_m_s, n_last)
