@@ -1,8 +1,9 @@
 """The 2D channel in real LAMMPS (issue 7), through its Snakemake target: the `test`
 profile's sweep, the old and the new wave side by side (one wave each at V_w = 10 cm/s,
-nu = 1e-4 m^2/s, L = 8.1 mm; about 1 min on 2 cores, 3.5 min on a machine three times slower). The old wave's run is checked against
-conservation and the wave's own definition, the sweep's outputs against what the issue asks of
-channel_metrics.json and the report section."""
+nu = 1e-4 m^2/s, L = 8.1 mm; about 1 min on 2 cores, 3.5 min on a machine three times
+slower). The old wave's run is checked against conservation and the wave's own definition,
+the sweep's outputs against what the issue asks of channel_metrics.json and the report
+section."""
 from __future__ import annotations
 
 import json
