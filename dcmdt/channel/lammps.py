@@ -149,10 +149,9 @@ def _state_expression(column: np.ndarray, row: str = "v_row") -> str:
 
 
 def input_script(g: ChannelGeometry, p: ChannelParticles, phys: ChannelPhysics,
-                 wave: ChannelWave, waves: int, output_every_s: float, seed: int) -> str:
+                 wave: ChannelWave, c: ChannelClock, seed: int) -> str:
     fs = g.fluid_spacing_m
     h = phys.h_m(g)
-    c = clock(g, phys, wave, waves, output_every_s)
     dt, out_every, settle = c.dt_s, c.output_every, c.settle
     rstar = phys.repulsion_range_over_spacing * fs
     K = phys.repulsion_k(g)

@@ -126,9 +126,8 @@ def run_channel(r: ChannelRun, out: Path, ranks: int = 1, quiet: bool = False,
     g, phys, wave = r.geometry, r.physics, r.wave
     particles = build(g, r.tracer_pockets)
     write_data(out / "system.data", g, particles, phys)
-    (out / "in.lmp").write_text(input_script(g, particles, phys, wave, r.waves,
-                                             r.output_interval_s, r.seed))
     c = clock(g, phys, wave, r.waves, r.output_interval_s)
+    (out / "in.lmp").write_text(input_script(g, particles, phys, wave, c, r.seed))
     dt, settle, total = c.dt_s, c.settle, c.total
     n0 = particles.fluid_particles
     status = {"status": "running", "config_hash": config_hash(config or r.to_dict()),
