@@ -12,11 +12,17 @@ not counted. Medians over `--repeat` runs. Extrapolations:
     python benchmarks/engine.py --cases quick     # quick resolution only
     python benchmarks/engine.py --cases rheology  # quick, 2 ranks: Newtonian vs power-law classes
     python benchmarks/engine.py --cases knobs --repeat 3   # quick, 2 ranks: the cost knobs
+    python benchmarks/engine.py --cases pairs --repeat 3   # where the pair forces' time goes
 
 The knobs case measures the two cost settings of the default side by side (medians of
 interleaved repeats): the neighbour skin (`numerics.neighbor_skin_over_h`: default 0.25, 0.1
 measured) and the acoustic CFL number (`numerics.consistent.cfl`: default 0.25, 0.3 measured);
 docs/engine.md 6a says why the default keeps both.
+
+The pairs case splits the pair forces (the largest part of a step) into their sub-styles:
+each variant of the default's input is run on one frozen configuration (a settled run's last
+checkpoint, the integrators left out, so no list is rebuilt and every variant visits the same
+pairs), and the pair time per step of the variants is differenced (`pairs_cost`).
 
 The rheology case compares whole-run wall time (LAMMPS set-ups and the Python strain-rate
 update between the sub-runs included), measured side by side in one invocation.
@@ -25,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import statistics
 import subprocess
 import sys
@@ -53,7 +60,7 @@ def run_case(profile: str, numerics: str, ranks: int, wave_s: float, workdir: Pa
     meta = json.loads((out / "run.json").read_text()) if (out / "run.json").exists() else {}
     result = {"profile": profile, "numerics": numerics, "ranks": ranks, "extra": list(extra),
               "status": meta.get("status", f"error: {proc.stderr[-300:]}"),
-              "wall_s_total": round(wall_total, 1)}
+              "wall_s_total": round(wall_total, 1), "run_dir": str(out)}
     if not meta:
         return result
     dt = meta["parameters"]["numerics"]["dt_s"]
@@ -89,7 +96,7 @@ def run_case(profile: str, numerics: str, ranks: int, wave_s: float, workdir: Pa
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--cases", choices=("all", "quick", "paper", "rheology", "knobs"),
+    ap.add_argument("--cases", choices=("all", "quick", "paper", "rheology", "knobs", "pairs"),
                     default="all")
     ap.add_argument("--wave", type=float, default=1.0, help="simulated seconds of wave per case")
     ap.add_argument("--repeat", type=int, default=1)
@@ -99,6 +106,9 @@ def main() -> None:
         return
     if args.cases == "knobs":
         knobs_cost(args)
+        return
+    if args.cases == "pairs":
+        pairs_cost(args)
         return
     profiles = ["quick", "paper"] if args.cases == "all" else [args.cases]
     results = []
@@ -159,6 +169,101 @@ def knobs_cost(args) -> None:
                 s["wall_s_per_simulated_s"] / base["wall_s_per_simulated_s"], 3)
     print(json.dumps({"benchmark": "engine_knobs", "wave_s": args.wave, "repeat": args.repeat,
                       "cases": rows, "median": summary}, indent=2))
+
+
+def _replace(text: str, old: str, new: str) -> str:
+    """`text` with `old` replaced; a benchmark that silently measured the unchanged input
+    would report a part of the step that it never took out."""
+    if old not in text:
+        raise SystemExit(f"pairs benchmark: {old!r} not found in the generated input")
+    return text.replace(old, new)
+
+
+def _pair_variants(setup: str, h_m: float) -> dict[str, str]:
+    """The default's set-up and the variants the pairs case differences. Each leaves one part
+    of the pair forces out (or shrinks the lists); none is a model anyone should run."""
+    lines = setup.splitlines()
+    style = next(l for l in lines if l.startswith("pair_style hybrid/overlay"))
+    drag = style[style.index(" dpd/ext/tstat"):]
+    no_drag = "\n".join(l for l in lines if " dpd/ext/tstat " not in l or l == style)
+    no_wall = "\n".join(l for l in lines if not re.match(r"pair_coeff 1 [234] ", l))
+    wall_styles = style[style.index(" soft "):]
+    no_wall = _replace(no_wall, style, style.replace(wall_styles, "")) + "\npair_coeff 1 2*4 none"
+    neighbor = next(l for l in lines if l.startswith("neighbor "))
+    small_skin = f"neighbor {0.1 * h_m:.6e} bin"
+    return {
+        "all": setup,
+        "density_summation_off": _replace(setup, "sph/rhosum 1 ", "sph/rhosum 0 "),
+        "drag_off": _replace(no_drag, style, style.replace(drag, "")),
+        "wall_coupling_off": no_wall,
+        "fluid_momentum_only": _replace(no_wall, "sph/rhosum 1 ", "sph/rhosum 0 "),
+        "skin_0.1h": _replace(setup, neighbor, small_skin),
+    }
+
+
+def _frozen_pair_ms(script: str, workdir: Path, name: str, steps: int) -> float:
+    """Pair time per step (LAMMPS' timing breakdown) of `steps` steps without integration."""
+    from dcmdt import lammps_env
+    inp, log = workdir / f"pairs_{name}.lmp", workdir / f"pairs_{name}.log"
+    inp.write_text(script + f"\nrun 10 post no\nrun {steps}\n")
+    proc = subprocess.run(lammps_env.command(str(inp), str(log), 1), cwd=workdir,
+                          env=lammps_env.environment(), capture_output=True, text=True)
+    text = log.read_text() if log.exists() else ""
+    m = re.search(r"^Pair\s+\|\s*[\d.e+-]+\s*\|\s*([\d.e+-]+)", text, re.M)
+    if proc.returncode or not m:
+        raise SystemExit(f"pairs benchmark: variant {name} failed: {proc.stdout[-500:]}")
+    return 1e3 * float(m.group(1)) / steps
+
+
+def pairs_cost(args) -> None:
+    """Where the pair forces' time goes, at quick and paper resolution (default numerics,
+    one rank): each sub-style's share as the difference of two variants on one frozen
+    configuration. The parts overlap in one place: the wall particles' share of the density
+    summation is in both `density_summation` and `wall_coupling`."""
+    steps = {"quick": 1000, "paper": 300}      # ≈ 5 s of pair time per variant and repeat
+    out = {"benchmark": "engine_pairs", "repeat": args.repeat, "frozen_steps": steps,
+           "profiles": {}}
+    with tempfile.TemporaryDirectory() as tmp:
+        for profile in ("quick", "paper"):
+            run = run_case(profile, "consistent", 1, 0.05, Path(tmp))
+            if run["status"] != "complete":
+                raise SystemExit(f"pairs benchmark: the {profile} set-up run failed: {run}")
+            run_dir = Path(run["run_dir"])
+            ckpt = sorted((run_dir / "checkpoints").glob("ckpt_*.restart"))[-1]
+            script = (run_dir / "in.lmp").read_text()
+            setup = _replace(script.split("\nrun ", 1)[0], "read_data system.data",
+                             f"read_restart {ckpt}")
+            setup = re.sub(r"^fix integrate_\w+ .*$", "", setup, flags=re.M)
+            numerics = json.loads((run_dir / "run.json").read_text())["parameters"]["numerics"]
+            variants = _pair_variants(setup, numerics["h_m"])
+            times = {name: [] for name in variants}
+            for _ in range(args.repeat):        # interleaved: the machine's drift hits all
+                for name, text in variants.items():
+                    times[name].append(_frozen_pair_ms(text, run_dir, name, steps[profile]))
+
+            def part(f):          # median over the repeats of a difference within one repeat
+                return round(statistics.median(f(i) for i in range(args.repeat)), 3)
+
+            t = times
+            parts = {
+                "density_summation": part(lambda i: t["all"][i] - t["density_summation_off"][i]),
+                "wall_no_slip_drag": part(lambda i: t["all"][i] - t["drag_off"][i]),
+                "wall_coupling": part(lambda i: t["all"][i] - t["wall_coupling_off"][i]),
+                "fluid_momentum": part(lambda i: t["fluid_momentum_only"][i]),
+            }
+            allp = part(lambda i: t["all"][i])
+            out["profiles"][profile] = {
+                "particles": run["particles"], "fluid_particles": run["fluid_particles"],
+                "dt_s": run["dt_s"], "run_ms_per_step": run["ms_per_step"],
+                "pair_ms_per_step_frozen": {k: part(lambda i, k=k: t[k][i]) for k in t},
+                "pair_ms_per_step_by_part": parts,
+                "share_of_pair": {k: round(v / allp, 3) for k, v in parts.items()},
+                "skin_0.1h_pair_over_default": part(lambda i: t["skin_0.1h"][i] / t["all"][i]),
+                "pair_over_run_step": round(allp / run["ms_per_step"], 3),
+                "samples_ms": {k: [round(x, 3) for x in v] for k, v in times.items()},
+            }
+            print(json.dumps(out["profiles"][profile]), file=sys.stderr, flush=True)
+    print(json.dumps(out, indent=2))
 
 
 def rheology_cost(args) -> None:
