@@ -236,15 +236,14 @@ def pairs_cost(args) -> None:
             setup = re.sub(r"^fix integrate_\w+ .*$", "", setup, flags=re.M)
             numerics = json.loads((run_dir / "run.json").read_text())["parameters"]["numerics"]
             variants = _pair_variants(setup, numerics["h_m"])
-            times = {name: [] for name in variants}
+            t = {name: [] for name in variants}       # pair ms per step, one per repeat
             for _ in range(args.repeat):        # interleaved: the machine's drift hits all
                 for name, text in variants.items():
-                    times[name].append(_frozen_pair_ms(text, run_dir, name, steps[profile]))
+                    t[name].append(_frozen_pair_ms(text, run_dir, name, steps[profile]))
 
             def part(f):          # median over the repeats of a difference within one repeat
                 return round(statistics.median(f(i) for i in range(args.repeat)), 3)
 
-            t = times
             parts = {
                 "density_summation": part(lambda i: t["all"][i] - t["density_summation_off"][i]),
                 "wall_no_slip_drag": part(lambda i: t["all"][i] - t["drag_off"][i]),
@@ -260,7 +259,7 @@ def pairs_cost(args) -> None:
                 "share_of_pair": {k: round(v / allp, 3) for k, v in parts.items()},
                 "skin_0.1h_pair_over_default": part(lambda i: t["skin_0.1h"][i] / t["all"][i]),
                 "pair_over_run_step": round(allp / run["ms_per_step"], 3),
-                "samples_ms": {k: [round(x, 3) for x in v] for k, v in times.items()},
+                "samples_ms": {k: [round(x, 3) for x in v] for k, v in t.items()},
             }
             print(json.dumps(out["profiles"][profile]), file=sys.stderr, flush=True)
     print(json.dumps(out, indent=2))
