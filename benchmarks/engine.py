@@ -181,17 +181,19 @@ def _replace(text: str, old: str, new: str) -> str:
 
 def _pair_variants(setup: str, h_m: float) -> dict[str, str]:
     """The default's set-up and the variants the pairs case differences. Each leaves one part
-    of the pair forces out (or shrinks the lists); none is a model anyone should run."""
+    of the pair forces out (or shrinks the lists, or puts the stock drag back in); none is a
+    model anyone should run."""
     lines = setup.splitlines()
     style = next(l for l in lines if l.startswith("pair_style hybrid/overlay"))
-    drag = style[style.index(" dpd/ext/tstat"):]
-    no_drag = "\n".join(l for l in lines if " dpd/ext/tstat " not in l or l == style)
+    token = " dcmdt/drag " if " dcmdt/drag " in style else " dpd/ext/tstat "
+    drag = style[style.index(token):]
+    no_drag = "\n".join(l for l in lines if token not in l or l == style)
     no_wall = "\n".join(l for l in lines if not re.match(r"pair_coeff 1 [234] ", l))
     wall_styles = style[style.index(" soft "):]
     no_wall = _replace(no_wall, style, style.replace(wall_styles, "")) + "\npair_coeff 1 2*4 none"
     neighbor = next(l for l in lines if l.startswith("neighbor "))
     small_skin = f"neighbor {0.1 * h_m:.6e} bin"
-    return {
+    variants = {
         "all": setup,
         "density_summation_off": _replace(setup, "sph/rhosum 1 ", "sph/rhosum 0 "),
         "drag_off": _replace(no_drag, style, style.replace(drag, "")),
@@ -199,6 +201,12 @@ def _pair_variants(setup: str, h_m: float) -> dict[str, str]:
         "fluid_momentum_only": _replace(no_wall, "sph/rhosum 1 ", "sph/rhosum 0 "),
         "skin_0.1h": _replace(setup, neighbor, small_skin),
     }
+    if token == " dcmdt/drag ":       # the stock style the plugin replaces (same forces)
+        cut = drag.split()[1]
+        stock = _replace(setup, drag, f" dpd/ext/tstat 0.0 0.0 {cut} 1")
+        variants["stock_drag"] = re.sub(r"dcmdt/drag (\S+) (\S+) (\S+)",
+                                        r"dpd/ext/tstat \1 \2 0.0 0.0 \3", stock)
+    return variants
 
 
 def _frozen_pair_ms(script: str, workdir: Path, name: str, steps: int) -> float:
@@ -247,6 +255,8 @@ def pairs_cost(args) -> None:
             parts = {
                 "density_summation": part(lambda i: t["all"][i] - t["density_summation_off"][i]),
                 "wall_no_slip_drag": part(lambda i: t["all"][i] - t["drag_off"][i]),
+                "wall_no_slip_drag_stock": (part(lambda i: t["stock_drag"][i] - t["drag_off"][i])
+                                            if "stock_drag" in t else None),
                 "wall_coupling": part(lambda i: t["all"][i] - t["wall_coupling_off"][i]),
                 "fluid_momentum": part(lambda i: t["fluid_momentum_only"][i]),
             }
@@ -256,8 +266,11 @@ def pairs_cost(args) -> None:
                 "dt_s": run["dt_s"], "run_ms_per_step": run["ms_per_step"],
                 "pair_ms_per_step_frozen": {k: part(lambda i, k=k: t[k][i]) for k in t},
                 "pair_ms_per_step_by_part": parts,
-                "share_of_pair": {k: round(v / allp, 3) for k, v in parts.items()},
+                "share_of_pair": {k: round(v / allp, 3) for k, v in parts.items()
+                                  if v is not None},
                 "skin_0.1h_pair_over_default": part(lambda i: t["skin_0.1h"][i] / t["all"][i]),
+                "default_pair_over_stock_drag": (part(lambda i: t["all"][i] / t["stock_drag"][i])
+                                                 if "stock_drag" in t else None),
                 "pair_over_run_step": round(allp / run["ms_per_step"], 3),
                 "samples_ms": {k: [round(x, 3) for x in v] for k, v in t.items()},
             }

@@ -25,7 +25,8 @@ from typing import TextIO
 
 import numpy as np
 
-from . import __version__, calibration, geometry as geo, lammps_env, lammps_input, motility, rheology
+from . import (__version__, calibration, geometry as geo, lammps_env, lammps_input, lammps_plugin,
+               motility, rheology)
 from .config import ConfigError, SimulationParams, config_hash
 from .jsonio import write_json
 from .trajectory import read_dump
@@ -232,6 +233,7 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
               "profile": p.run.profile, "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
               "resumed_from_step": first_step if first_step else None,
               "viscosity_calibration": viscosity_record,
+              "wall_drag": lammps_plugin.drag_in_use(),
               "effects": p.effects.active() if p.effects is not None else [],
               "wall_seconds_previous": (prev or {}).get("wall_seconds", 0.0)}
     write_json(rd.run_json, status)

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import lammps_env, lammps_input
+from . import lammps_env, lammps_input, lammps_plugin
 from .config import SimulationParams
 from .trajectory import read_dump
 
@@ -57,7 +57,7 @@ def kolmogorov_viscosity(p: SimulationParams, cells: int = 12, amplitude_m_s: fl
              f"region box block 0 {cells} 0 {cells} 0 {cells}", "create_box 4 box",
              "create_atoms 1 box", f"mass * {mass:.8g}",
              f"set group all sph/rho {p.fluid.rho0_kg_m3}", "comm_modify vel yes"]
-    lines += lammps_input.pair_section(p)
+    lines += lammps_plugin.load_lines() + lammps_input.pair_section(p)
     lines += [lammps_input.neighbor_line(p.numerics),
               f"variable k equal {k:.10g}",
               f"variable fx atom mass*{force:.10g}*sin(v_k*z)",
@@ -170,7 +170,7 @@ def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings:
              "read_data pipe.data", "comm_modify vel yes"]
     if classes:
         lines.append("fix rheo_strain all property/atom d_Dxx d_Dyy d_Dzz d_Dxy d_Dxz d_Dyz")
-    lines += lammps_input.pair_section(p)
+    lines += lammps_plugin.load_lines() + lammps_input.pair_section(p)
     lines += [lammps_input.neighbor_line(nm), "neigh_modify exclude type 4 4",
               f"group fluid type {fluid_types}", f"timestep {nm.dt_s:.10g}",
               "fix integrate fluid sph", "fix push fluid addforce v_fx 0.0 0.0",

@@ -25,11 +25,11 @@ def simulate(out: Path, *args: str) -> dict:
     return json.loads((out / "run.json").read_text())
 
 
-def start_simulation(out: Path, *args: str) -> subprocess.Popen:
-    """`dcmdt simulate` in the background (a one-rank run beside another on the second core);
-    wait() on it returns its exit status."""
+def start_simulation(out: Path, *args: str, env: dict | None = None) -> subprocess.Popen:
+    """`dcmdt simulate` in the background (a one-rank run beside another on the second core),
+    in the environment `env` (default: this one); wait() on it returns its exit status."""
     return subprocess.Popen([sys.executable, "-m", "dcmdt.cli", "simulate", "--quiet", *args,
-                             "--out", str(out)], cwd=ROOT, stdout=subprocess.DEVNULL)
+                             "--out", str(out)], cwd=ROOT, stdout=subprocess.DEVNULL, env=env)
 
 
 @pytest.fixture(scope="session")
