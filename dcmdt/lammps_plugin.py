@@ -61,15 +61,18 @@ def drag_library() -> tuple[Path | None, str]:
     except (OSError, subprocess.SubprocessError) as exc:
         return None, f"dpd/ext/tstat (stock: the compiler {cxx} does not run: {exc})"
     key = hashlib.sha256("\n".join([SOURCE.read_text(), lammps_env.lammps_version(),
-                                    *compiler, *FLAGS]).encode()).hexdigest()[:16]
+                                    str(lammps_dir), *compiler, *FLAGS]).encode()).hexdigest()[:16]
     lib = _cache_dir() / key / "libdcmdt_drag.so"
     if lib.exists():
         return lib, f"{STYLE} (compiled plugin {lib})"
-    lib.parent.mkdir(parents=True, exist_ok=True)
     # built beside its final name and renamed: two runs starting at once both build, and
     # each finds either no library or a whole one
-    fd, tmp = tempfile.mkstemp(suffix=".so", dir=lib.parent)
-    os.close(fd)
+    try:
+        lib.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(suffix=".so", dir=lib.parent)
+        os.close(fd)
+    except OSError as exc:
+        return None, f"dpd/ext/tstat (stock: no place to build dcmdt/drag: {exc})"
     cmd = [cxx, *FLAGS, f"-I{include}", f"-I{mpi}", str(SOURCE), "-o", tmp,
            f"-L{lammps_dir}", "-llammps", f"-Wl,-rpath,{lammps_dir}"]
     try:

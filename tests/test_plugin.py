@@ -54,11 +54,20 @@ def test_plugin_lines_carry_the_stock_coefficients(fresh_choice):
     assert others(stock) == others(plugin)
 
 
-def test_no_compiler_falls_back_to_the_stock_style_and_says_why(fresh_choice):
-    fresh_choice.setenv("CXX", "/nonexistent/c++")
+@pytest.mark.parametrize("setting, reason", [
+    ("compiler", "the compiler /nonexistent/c++ does not run"),
+    ("cache", "no place to build dcmdt/drag"),
+])
+def test_without_compiler_or_cache_the_stock_style_is_used_and_why(fresh_choice, tmp_path,
+                                                                   setting, reason):
+    if setting == "compiler":
+        fresh_choice.setenv("CXX", "/nonexistent/c++")
+    else:                           # the cache root is a file: nothing can be made under it
+        (tmp_path / "file").write_text("")
+        fresh_choice.setenv("XDG_CACHE_HOME", str(tmp_path / "file"))
     lib, why = lammps_plugin.drag_library()
     assert lib is None
-    assert why.startswith("dpd/ext/tstat (stock:") and "/nonexistent/c++" in why
+    assert why.startswith("dpd/ext/tstat (stock:") and reason in why, why
     p = resolve(load_config("test"))
     assert " dpd/ext/tstat 0.0 0.0 " in pair_section(p)[0]
 
