@@ -22,7 +22,8 @@ docs/engine.md 6a says why the default keeps both.
 The pairs case splits the pair forces (the largest part of a step) into their sub-styles:
 each variant of the default's input is run on one frozen configuration (a settled run's last
 checkpoint, the integrators left out, so no list is rebuilt and every variant visits the same
-pairs), and the pair time per step of the variants is differenced (`pairs_cost`).
+pairs), and the pair time per step of the variants is differenced (`pairs_cost`). With the
+compiled drag in use (dcmdt.lammps_plugin) the stock `dpd/ext/tstat` is one more variant.
 
 The rheology case compares whole-run wall time (LAMMPS set-ups and the Python strain-rate
 update between the sub-runs included), measured side by side in one invocation.
