@@ -12,20 +12,14 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import os
-from pathlib import Path
 
+from . import cache_dir
 from .config import SimulationParams
 from .jsonio import write_json
 from .verification import kolmogorov_viscosity
 
 TOLERANCE = 0.05      # aim well inside the 10 % acceptance band
 CANDIDATE_FACTORS = (1.0, 0.7, 0.5, 0.35)
-
-
-def _cache_dir() -> Path:
-    root = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(root) / "dcmdt" / "viscosity"
 
 
 def _key(p: SimulationParams) -> str:
@@ -58,7 +52,7 @@ def calibrate(p: SimulationParams, use_cache: bool = True) -> tuple[SimulationPa
                    "eta_model_pa_s": p.numerics.morris_viscosity_pa_s,
                    "eta_effective_pa_s": p.numerics.morris_effective_pa_s,
                    "target_pa_s": p.fluid.viscosity_pa_s}
-    cache = _cache_dir() / f"{_key(p)}.json"
+    cache = cache_dir("viscosity") / f"{_key(p)}.json"
     if use_cache and cache.exists():
         record = json.loads(cache.read_text())
         return with_model_viscosity(p, record["eta_model_pa_s"],

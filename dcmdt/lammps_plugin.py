@@ -22,18 +22,13 @@ import tempfile
 from importlib import metadata
 from pathlib import Path
 
-from . import lammps_env
+from . import cache_dir, lammps_env
 
 SOURCE = Path(__file__).resolve().parent / "plugin" / "pair_dcmdt_drag.cpp"
 STYLE = "dcmdt/drag"
 # no fused multiply-adds: the stock style's build has none, and the bit-identity needs the
 # same rounding of every product and sum
 FLAGS = ("-O2", "-fPIC", "-shared", "-std=c++17", "-ffp-contract=off", "-DLAMMPS_SMALLBIG")
-
-
-def _cache_dir() -> Path:
-    root = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(root) / "dcmdt" / "plugin"
 
 
 def _mpi_include() -> Path | None:
@@ -62,7 +57,7 @@ def drag_library() -> tuple[Path | None, str]:
         return None, f"dpd/ext/tstat (stock: the compiler {cxx} does not run: {exc})"
     key = hashlib.sha256("\n".join([SOURCE.read_text(), lammps_env.lammps_version(),
                                     str(lammps_dir), *compiler, *FLAGS]).encode()).hexdigest()[:16]
-    lib = _cache_dir() / key / "libdcmdt_drag.so"
+    lib = cache_dir("plugin") / key / "libdcmdt_drag.so"
     if lib.exists():
         return lib, f"{STYLE} (compiled plugin {lib})"
     # built beside its final name and renamed: two runs starting at once both build, and
