@@ -31,6 +31,11 @@ STYLE = "dcmdt/drag"
 FLAGS = ("-O2", "-fPIC", "-shared", "-std=c++17", "-ffp-contract=off", "-DLAMMPS_SMALLBIG")
 
 
+def _stock(why: str) -> tuple[None, str]:
+    """No plugin: the stock style, and why (recorded in run.json's `wall_drag`)."""
+    return None, f"dpd/ext/tstat (stock: {why})"
+
+
 def _mpi_include() -> Path | None:
     for f in metadata.files("mpich") or []:
         if str(f).endswith("include/mpi.h"):
@@ -42,19 +47,19 @@ def _mpi_include() -> Path | None:
 def drag_library() -> tuple[Path | None, str]:
     """(path of the built plugin, or None; what was used and why)."""
     if os.environ.get("DCMDT_COMPILED_DRAG", "1") == "0":
-        return None, "dpd/ext/tstat (stock: DCMDT_COMPILED_DRAG=0)"
+        return _stock("DCMDT_COMPILED_DRAG=0")
     cxx = os.environ.get("CXX") or shutil.which("c++") or shutil.which("g++")
     if not cxx:
-        return None, "dpd/ext/tstat (stock: no C++ compiler found to build dcmdt/drag)"
+        return _stock("no C++ compiler found to build dcmdt/drag")
     lammps_dir = lammps_env.lmp_binary().parent
     include, mpi = lammps_dir / "include" / "lammps", _mpi_include()
     if not (include / "pair.h").exists() or mpi is None:
-        return None, "dpd/ext/tstat (stock: the lammps or mpich wheel ships no headers)"
+        return _stock("the lammps or mpich wheel ships no headers")
     try:
         compiler = subprocess.run([cxx, "--version"], capture_output=True, text=True,
                                   timeout=60).stdout.splitlines()[:1]
     except (OSError, subprocess.SubprocessError) as exc:
-        return None, f"dpd/ext/tstat (stock: the compiler {cxx} does not run: {exc})"
+        return _stock(f"the compiler {cxx} does not run: {exc}")
     key = hashlib.sha256("\n".join([SOURCE.read_text(), lammps_env.lammps_version(),
                                     str(lammps_dir), *compiler, *FLAGS]).encode()).hexdigest()[:16]
     lib = cache_dir("plugin") / key / "libdcmdt_drag.so"
@@ -67,18 +72,18 @@ def drag_library() -> tuple[Path | None, str]:
         fd, tmp = tempfile.mkstemp(suffix=".so", dir=lib.parent)
         os.close(fd)
     except OSError as exc:
-        return None, f"dpd/ext/tstat (stock: no place to build dcmdt/drag: {exc})"
+        return _stock(f"no place to build dcmdt/drag: {exc}")
     cmd = [cxx, *FLAGS, f"-I{include}", f"-I{mpi}", str(SOURCE), "-o", tmp,
            f"-L{lammps_dir}", "-llammps", f"-Wl,-rpath,{lammps_dir}"]
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     except (OSError, subprocess.SubprocessError) as exc:
         Path(tmp).unlink(missing_ok=True)
-        return None, f"dpd/ext/tstat (stock: building dcmdt/drag failed: {exc})"
+        return _stock(f"building dcmdt/drag failed: {exc}")
     if proc.returncode != 0:
         Path(tmp).unlink(missing_ok=True)
         last = (proc.stderr.strip().splitlines() or ["no message"])[-1]
-        return None, f"dpd/ext/tstat (stock: building dcmdt/drag failed: {last})"
+        return _stock(f"building dcmdt/drag failed: {last}")
     os.replace(tmp, lib)
     return lib, f"{STYLE} (compiled plugin {lib})"
 
@@ -88,8 +93,3 @@ def load_lines() -> list[str]:
     before read_data / read_restart and any pair_style."""
     lib, _ = drag_library()
     return [f"plugin load {lib}"] if lib else []
-
-
-def drag_in_use() -> str:
-    """What the wall drag of this process's inputs is, for run.json."""
-    return drag_library()[1]

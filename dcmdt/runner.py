@@ -233,7 +233,7 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
               "profile": p.run.profile, "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
               "resumed_from_step": first_step if first_step else None,
               "viscosity_calibration": viscosity_record,
-              "wall_drag": lammps_plugin.drag_in_use(),
+              "wall_drag": lammps_plugin.drag_library()[1],   # which drag, and why
               "effects": p.effects.active() if p.effects is not None else [],
               "wall_seconds_previous": (prev or {}).get("wall_seconds", 0.0)}
     write_json(rd.run_json, status)
