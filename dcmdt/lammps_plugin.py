@@ -25,6 +25,7 @@ from pathlib import Path
 from . import cache_dir, lammps_env
 
 SOURCE = Path(__file__).resolve().parent / "plugin" / "pair_dcmdt_drag.cpp"
+SWITCH = "DCMDT_COMPILED_DRAG"      # 1 (default): build and use the plugin; 0: the stock style
 STYLE = "dcmdt/drag"
 # no fused multiply-adds: the stock style's build has none, and the bit-identity needs the
 # same rounding of every product and sum
@@ -45,9 +46,14 @@ def _mpi_include() -> Path | None:
 
 @functools.lru_cache(maxsize=1)
 def drag_library() -> tuple[Path | None, str]:
-    """(path of the built plugin, or None; what was used and why)."""
-    if os.environ.get("DCMDT_COMPILED_DRAG", "1") == "0":
-        return _stock("DCMDT_COMPILED_DRAG=0")
+    """(path of the built plugin, or None; what was used and why). A value of the switch
+    other than 0 or 1 is an error (ValueError), not a silent choice of either."""
+    switch = os.environ.get(SWITCH) or "1"        # set but empty: as if unset
+    if switch not in ("0", "1"):
+        raise ValueError(f"environment variable {SWITCH}={switch!r}: allowed are 1 (build and use "
+                         "the compiled drag, the default) and 0 (the stock dpd/ext/tstat)")
+    if switch == "0":
+        return _stock(f"{SWITCH}=0")
     cxx = os.environ.get("CXX") or shutil.which("c++") or shutil.which("g++")
     if not cxx:
         return _stock("no C++ compiler found to build dcmdt/drag")

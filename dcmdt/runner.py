@@ -195,6 +195,7 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
              quiet: bool = False) -> dict:
     """Run (or resume) the simulation described by `p` into `out`; returns run.json."""
     prev = check_output_directory(out, cfg, resume)
+    lammps_plugin.drag_library()    # a bad DCMDT_COMPILED_DRAG stops here, before anything is written
     out.mkdir(parents=True, exist_ok=True)
     for sub in ("frames", "ovito", "checkpoints"):
         (out / sub).mkdir(exist_ok=True)

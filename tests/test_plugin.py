@@ -15,7 +15,7 @@ from dcmdt import lammps_plugin
 from dcmdt.config import load_config, resolve
 from dcmdt.lammps_input import pair_section
 
-from .conftest import start_simulation
+from .conftest import run_cli, start_simulation
 
 
 @pytest.fixture
@@ -70,6 +70,18 @@ def test_without_compiler_or_cache_the_stock_style_is_used_and_why(fresh_choice,
     assert why.startswith("dpd/ext/tstat (stock:") and reason in why, why
     p = resolve(load_config("test"))
     assert " dpd/ext/tstat 0.0 0.0 " in pair_section(p)[0]
+
+
+@pytest.mark.parametrize("value", ["no", "false", "2"])
+def test_a_bad_switch_stops_the_run_before_anything_is_written(fresh_choice, tmp_path, value):
+    """Only 0 and 1 mean something: any other value would otherwise pick one silently."""
+    fresh_choice.setenv(lammps_plugin.SWITCH, value)
+    with pytest.raises(ValueError, match=f"{lammps_plugin.SWITCH}={value!r}: allowed are 1 .* and 0"):
+        lammps_plugin.drag_library()
+    out = tmp_path / "run"
+    proc = run_cli("simulate", "--profile", "test", "--out", str(out), check=False)
+    assert proc.returncode == 2 and f"{lammps_plugin.SWITCH}={value!r}" in proc.stderr, proc.stderr
+    assert not out.exists()
 
 
 @pytest.mark.lammps
