@@ -13,6 +13,14 @@ not counted. Medians over `--repeat` runs. Extrapolations:
     python benchmarks/engine.py --cases rheology  # quick, 2 ranks: Newtonian vs power-law classes
     python benchmarks/engine.py --cases knobs --repeat 3   # quick, 2 ranks: the cost knobs
     python benchmarks/engine.py --cases pairs --repeat 3   # where the pair forces' time goes
+    python benchmarks/engine.py --cases target    # issue 2's target, end to end (~4-7 min)
+
+The target case makes the run issue 2's target names (60 s of slow wave on `quick`, LOVIS,
+fill 0.6, two ranks, the default settling: `quick_60s_wall_s` against 180 s), end to end, and
+beside it the machine's speed: the steady cost of 1 s of wave on `quick`, one rank, with the
+stock drag, as in the cost table of docs/engine.md 6 (`machine_particle_steps_per_s_per_core`;
+the table's machine gave 1,585,380), so that figures from machines of different speed can be
+compared.
 
 The knobs case measures the two cost settings of the default side by side (medians of
 interleaved repeats): the neighbour skin (`numerics.neighbor_skin_over_h`: default 0.25, 0.1
@@ -32,6 +40,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import statistics
 import subprocess
@@ -97,7 +106,8 @@ def run_case(profile: str, numerics: str, ranks: int, wave_s: float, workdir: Pa
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--cases", choices=("all", "quick", "paper", "rheology", "knobs", "pairs"),
+    ap.add_argument("--cases", choices=("all", "quick", "paper", "rheology", "knobs", "pairs",
+                                        "target"),
                     default="all")
     ap.add_argument("--wave", type=float, default=1.0, help="simulated seconds of wave per case")
     ap.add_argument("--repeat", type=int, default=1)
@@ -110,6 +120,9 @@ def main() -> None:
         return
     if args.cases == "pairs":
         pairs_cost(args)
+        return
+    if args.cases == "target":
+        target_cost()
         return
     profiles = ["quick", "paper"] if args.cases == "all" else [args.cases]
     results = []
@@ -276,6 +289,47 @@ def pairs_cost(args) -> None:
                 "samples_ms": {k: [round(x, 3) for x in v] for k, v in t.items()},
             }
             print(json.dumps(out["profiles"][profile]), file=sys.stderr, flush=True)
+    print(json.dumps(out, indent=2))
+
+
+def _timed_simulate(out: Path, *args: str) -> tuple[float, dict]:
+    """(wall seconds, run.json) of one `dcmdt simulate` as a user makes it."""
+    t0 = time.time()
+    proc = subprocess.run([sys.executable, "-m", "dcmdt.cli", "simulate", "--quiet", *args,
+                           "--out", str(out)], cwd=ROOT, capture_output=True, text=True)
+    wall = time.time() - t0
+    if proc.returncode:
+        raise SystemExit(f"target benchmark: dcmdt simulate {' '.join(args)} failed: "
+                         f"{proc.stderr[-500:]}")
+    return wall, json.loads((out / "run.json").read_text())
+
+
+def target_cost() -> None:
+    """Issue 2's quick target end to end, and the machine's speed beside it."""
+    target_s = 180.0
+    with tempfile.TemporaryDirectory() as tmp:
+        # with the stock drag, as the table was measured (the plugin is × 0.87 of it)
+        user_switch = os.environ.get("DCMDT_COMPILED_DRAG")
+        os.environ["DCMDT_COMPILED_DRAG"] = "0"
+        try:
+            ref = run_case("quick", "consistent", 1, 1.0, Path(tmp))
+        finally:
+            if user_switch is None:
+                os.environ.pop("DCMDT_COMPILED_DRAG")
+            else:
+                os.environ["DCMDT_COMPILED_DRAG"] = user_switch
+        wall, meta = _timed_simulate(Path(tmp) / "quick60", "--profile", "quick", "--speed",
+                                     "slow", "--fluid", "LOVIS", "--fill", "0.6",
+                                     "--duration", "60", "--ranks", "2")
+    out = {"benchmark": "engine_target", "target_s": target_s,
+           "quick_60s_wall_s": round(wall, 1), "met": wall <= target_s,
+           "quick_60s_run_wall_seconds": meta["wall_seconds"],
+           "quick_60s_particle_steps_per_s": meta["particle_steps_per_second"],
+           "max_density_deviation": meta["max_density_deviation"],
+           "leaked_particles": meta["leaked_particles"], "wall_drag": meta["wall_drag"],
+           # the cost table's "quick, consistent, 1 rank" figure, here and where it was measured
+           "machine_particle_steps_per_s_per_core": ref.get("particle_steps_per_s_per_core"),
+           "cost_table_particle_steps_per_s_per_core": 1_585_380}
     print(json.dumps(out, indent=2))
 
 
