@@ -57,15 +57,16 @@ sys.path.insert(0, str(ROOT))
 
 
 def run_case(profile: str, numerics: str, ranks: int, wave_s: float, workdir: Path,
-             extra: tuple[str, ...] = ()) -> dict:
+             extra: tuple[str, ...] = (), short_settle: bool = True,
+             env: dict | None = None) -> dict:
     out = workdir / f"{profile}_{numerics}_{ranks}_{time.time_ns()}"
     cmd = [sys.executable, "-m", "dcmdt.cli", "simulate", "--quiet", "--profile", profile,
            "--numerics", numerics, "--speed", "slow", "--duration", str(wave_s),
-           "--ranks", str(ranks), "--out", str(out),
-           # a short settle: only the steady cost after it is measured
-           "--set", "numerics.settle_s=0.3", *extra]
+           "--ranks", str(ranks), "--out", str(out), *extra]
+    if short_settle:            # only the steady cost after it is measured
+        cmd += ["--set", "numerics.settle_s=0.3"]
     t0 = time.time()
-    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, env=env)
     wall_total = time.time() - t0
     meta = json.loads((out / "run.json").read_text()) if (out / "run.json").exists() else {}
     result = {"profile": profile, "numerics": numerics, "ranks": ranks, "extra": list(extra),
@@ -292,43 +293,27 @@ def pairs_cost(args) -> None:
     print(json.dumps(out, indent=2))
 
 
-def _timed_simulate(out: Path, *args: str) -> tuple[float, dict]:
-    """(wall seconds, run.json) of one `dcmdt simulate` as a user makes it."""
-    t0 = time.time()
-    proc = subprocess.run([sys.executable, "-m", "dcmdt.cli", "simulate", "--quiet", *args,
-                           "--out", str(out)], cwd=ROOT, capture_output=True, text=True)
-    wall = time.time() - t0
-    if proc.returncode:
-        raise SystemExit(f"target benchmark: dcmdt simulate {' '.join(args)} failed: "
-                         f"{proc.stderr[-500:]}")
-    return wall, json.loads((out / "run.json").read_text())
-
-
 def target_cost() -> None:
     """Issue 2's quick target end to end, and the machine's speed beside it."""
     target_s = 180.0
     with tempfile.TemporaryDirectory() as tmp:
-        # with the stock drag, as the table was measured (the plugin is × 0.87 of it)
-        user_switch = os.environ.get("DCMDT_COMPILED_DRAG")
-        os.environ["DCMDT_COMPILED_DRAG"] = "0"
-        try:
-            ref = run_case("quick", "consistent", 1, 1.0, Path(tmp))
-        finally:
-            if user_switch is None:
-                os.environ.pop("DCMDT_COMPILED_DRAG")
-            else:
-                os.environ["DCMDT_COMPILED_DRAG"] = user_switch
-        wall, meta = _timed_simulate(Path(tmp) / "quick60", "--profile", "quick", "--speed",
-                                     "slow", "--fluid", "LOVIS", "--fill", "0.6",
-                                     "--duration", "60", "--ranks", "2")
+        # the machine's speed with the stock drag, as the table was measured (the plugin is
+        # x 0.87 of it)
+        ref = run_case("quick", "consistent", 1, 1.0, Path(tmp),
+                       env={**os.environ, "DCMDT_COMPILED_DRAG": "0"})
+        run = run_case("quick", "consistent", 2, 60.0, Path(tmp),
+                       extra=("--fluid", "LOVIS", "--fill", "0.6"), short_settle=False)
+        meta = json.loads((Path(run["run_dir"]) / "run.json").read_text())
+    if run["status"] != "complete" or ref["status"] != "complete":
+        raise SystemExit(f"target benchmark: a run failed: {run['status']} / {ref['status']}")
     out = {"benchmark": "engine_target", "target_s": target_s,
-           "quick_60s_wall_s": round(wall, 1), "met": wall <= target_s,
+           "quick_60s_wall_s": run["wall_s_total"], "met": run["wall_s_total"] <= target_s,
            "quick_60s_run_wall_seconds": meta["wall_seconds"],
            "quick_60s_particle_steps_per_s": meta["particle_steps_per_second"],
            "max_density_deviation": meta["max_density_deviation"],
            "leaked_particles": meta["leaked_particles"], "wall_drag": meta["wall_drag"],
            # the cost table's "quick, consistent, 1 rank" figure, here and where it was measured
-           "machine_particle_steps_per_s_per_core": ref.get("particle_steps_per_s_per_core"),
+           "machine_particle_steps_per_s_per_core": ref["particle_steps_per_s_per_core"],
            "cost_table_particle_steps_per_s_per_core": 1_585_380}
     print(json.dumps(out, indent=2))
 
