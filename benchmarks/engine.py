@@ -295,17 +295,18 @@ def pairs_cost(args) -> None:
 
 def target_cost() -> None:
     """Issue 2's quick target end to end, and the machine's speed beside it."""
+    from dcmdt import lammps_plugin
     target_s = 180.0
     with tempfile.TemporaryDirectory() as tmp:
         # the machine's speed with the stock drag, as the table was measured (the plugin is
         # x 0.87 of it)
         ref = run_case("quick", "consistent", 1, 1.0, Path(tmp),
-                       env={**os.environ, "DCMDT_COMPILED_DRAG": "0"})
+                       env={**os.environ, lammps_plugin.SWITCH: "0"})
         run = run_case("quick", "consistent", 2, 60.0, Path(tmp),
                        extra=("--fluid", "LOVIS", "--fill", "0.6"), short_settle=False)
+        if run["status"] != "complete" or ref["status"] != "complete":
+            raise SystemExit(f"target benchmark: a run failed: {run['status']} / {ref['status']}")
         meta = json.loads((Path(run["run_dir"]) / "run.json").read_text())
-    if run["status"] != "complete" or ref["status"] != "complete":
-        raise SystemExit(f"target benchmark: a run failed: {run['status']} / {ref['status']}")
     out = {"benchmark": "engine_target", "target_s": target_s,
            "quick_60s_wall_s": run["wall_s_total"], "met": run["wall_s_total"] <= target_s,
            "quick_60s_run_wall_seconds": meta["wall_seconds"],
