@@ -32,10 +32,10 @@ def _numbers(line: str) -> list[float]:
 
 def test_plugin_lines_carry_the_stock_coefficients(fresh_choice):
     p = resolve(load_config("test"))
-    fresh_choice.setenv("DCMDT_COMPILED_DRAG", "0")
+    fresh_choice.setenv(lammps_plugin.SWITCH, "0")
     stock = pair_section(p)
     assert lammps_plugin.load_lines() == []
-    fresh_choice.delenv("DCMDT_COMPILED_DRAG")
+    fresh_choice.delenv(lammps_plugin.SWITCH)
     lammps_plugin.drag_library.cache_clear()
     lib, why = lammps_plugin.drag_library()
     assert lib is not None and lib.exists(), why     # this machine has a C++ compiler
@@ -91,7 +91,7 @@ def test_compiled_drag_run_is_bit_identical_to_the_stock_style(tmp_path):
     runs = {"plugin": tmp_path / "plugin", "stock": tmp_path / "stock"}
     procs = [start_simulation(runs["plugin"], *args),
              start_simulation(runs["stock"], *args,
-                              env={**os.environ, "DCMDT_COMPILED_DRAG": "0"})]
+                              env={**os.environ, lammps_plugin.SWITCH: "0"})]
     assert [pr.wait() for pr in procs] == [0, 0]
     meta = {k: json.loads((d / "run.json").read_text()) for k, d in runs.items()}
     assert meta["plugin"]["wall_drag"].startswith("dcmdt/drag (compiled plugin")
