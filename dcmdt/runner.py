@@ -16,6 +16,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 import subprocess
 import sys
 import time
@@ -211,9 +212,8 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
     plan = lammps_input.make_plan(p)
     schedule = motility.schedule_for(p.motility, p.geometry, t0=p.numerics.settle_s)
     prov = provenance(cfg)
-    ckpts = rd.checkpoints() if prev else []
-    if ckpts:
-        last = ckpts[-1]
+    last = _resume_point(rd, prev is not None)
+    if last:
         start, first_chunk, first_step = last["file"], last["chunk"] + 1, last["step"]
         tone = last.get("tone", 0.0)
     else:
@@ -267,9 +267,12 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
         if words[0] == "DCMDT_TONE":
             tone = float(words[1])
         elif words[0] == "DCMDT_CHECKPOINT":
+            # the thermo rows up to the checkpoint reach the disk before the checkpoint is
+            # recorded: a run killed in between resumes from the previous one, without a gap
+            thermo_f.flush()
+            os.fsync(thermo_f.fileno())
             _, chunk, step, file = words
             rd.add_checkpoint(int(chunk), int(step), file, tone if adaptive else None)
-            thermo_f.flush()
 
     def on_row(row: dict) -> str | None:
         nonlocal last_step
@@ -344,12 +347,26 @@ def ensure_run(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1,
     return simulate(p, cfg, Path(out), ranks=ranks, resume=status is not None, quiet=quiet), True
 
 
-def _read_thermo_csv(path: Path, max_step: int) -> list[dict]:
+def _resume_point(rd: RunDirectory, resuming: bool) -> dict | None:
+    """The newest checkpoint whose restart file exists and whose thermo rows are all on disk
+    (a resumed run continues thermo.csv from it without a gap); None: start from step 0."""
+    if not resuming:
+        return None
+    rows = _read_thermo_csv(rd.path / "thermo.csv", max_step=float("inf"))
+    covered = max((int(r["step"]) for r in rows), default=0)
+    usable = [c for c in rd.checkpoints()
+              if c["step"] <= covered and (rd.path / c["file"]).exists()]
+    return usable[-1] if usable else None
+
+
+def _read_thermo_csv(path: Path, max_step: float) -> list[dict]:
     if not path.exists() or max_step == 0:
         return []
     rows = []
     with open(path, newline="") as fh:
         for rec in csv.DictReader(fh):
+            if None in rec.values() or "" in rec.values():
+                break        # the last row of a killed run, cut off mid-line
             if float(rec["step"]) > max_step:
                 break
             row = {k: float(rec[k]) for k in THERMO_KEYS}
