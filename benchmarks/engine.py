@@ -14,6 +14,7 @@ not counted. Medians over `--repeat` runs. Extrapolations:
     python benchmarks/engine.py --cases knobs --repeat 3   # quick, 2 ranks: the cost knobs
     python benchmarks/engine.py --cases pairs --repeat 3   # where the pair forces' time goes
     python benchmarks/engine.py --cases target    # issue 2's target, end to end (~4-7 min)
+    python benchmarks/engine.py --cases halflist --repeat 5  # the half-list density prototype
 
 The target case makes the run issue 2's target names (60 s of slow wave on `quick`, LOVIS,
 fill 0.6, two ranks, the default settling: `quick_60s_wall_s` against 180 s), end to end, and
@@ -33,6 +34,11 @@ checkpoint, the integrators left out, so no list is rebuilt and every variant vi
 pairs), and the pair time per step of the variants is differenced (`pairs_cost`). With the
 compiled drag in use (dcmdt.lammps_plugin) the stock `dpd/ext/tstat` is one more variant.
 
+The halflist case measures the density summation on a half neighbour list, a prototype
+plugin style (benchmarks/prototypes/pair_dcmdt_rhosum_half.cpp) that the twin does not use:
+how far its densities and forces are from the stock sph/rhosum's on a mid-wave restart, and
+its cost beside the stock style's (docs/engine.md 6a).
+
 The rheology case compares whole-run wall time (LAMMPS set-ups and the Python strain-rate
 update between the sub-runs included), measured side by side in one invocation.
 """
@@ -49,6 +55,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
@@ -108,7 +115,7 @@ def run_case(profile: str, numerics: str, ranks: int, wave_s: float, workdir: Pa
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--cases", choices=("all", "quick", "paper", "rheology", "knobs", "pairs",
-                                        "target"),
+                                        "target", "halflist"),
                     default="all")
     ap.add_argument("--wave", type=float, default=1.0, help="simulated seconds of wave per case")
     ap.add_argument("--repeat", type=int, default=1)
@@ -124,6 +131,9 @@ def main() -> None:
         return
     if args.cases == "target":
         target_cost()
+        return
+    if args.cases == "halflist":
+        halflist_cost(args)
         return
     profiles = ["quick", "paper"] if args.cases == "all" else [args.cases]
     results = []
@@ -224,6 +234,18 @@ def _pair_variants(setup: str, h_m: float) -> dict[str, str]:
     return variants
 
 
+def _restart_setup(run_dir: Path) -> str:
+    """The run's generated input up to its first `run`, started from its last checkpoint."""
+    ckpt = sorted((run_dir / "checkpoints").glob("ckpt_*.restart"))[-1]
+    script = (run_dir / "in.lmp").read_text()
+    return _replace(script.split("\nrun ", 1)[0], "read_data system.data", f"read_restart {ckpt}")
+
+
+def _frozen(setup: str) -> str:
+    """`setup` without its integrators: every step visits the same pairs, no list is rebuilt."""
+    return re.sub(r"^fix integrate_\w+ .*$", "", setup, flags=re.M)
+
+
 def _frozen_pair_ms(script: str, workdir: Path, name: str, steps: int) -> float:
     """Pair time per step (LAMMPS' timing breakdown) of `steps` steps without integration."""
     from dcmdt import lammps_env
@@ -252,11 +274,7 @@ def pairs_cost(args) -> None:
             if run["status"] != "complete":
                 raise SystemExit(f"pairs benchmark: the {profile} set-up run failed: {run}")
             run_dir = Path(run["run_dir"])
-            ckpt = sorted((run_dir / "checkpoints").glob("ckpt_*.restart"))[-1]
-            script = (run_dir / "in.lmp").read_text()
-            setup = _replace(script.split("\nrun ", 1)[0], "read_data system.data",
-                             f"read_restart {ckpt}")
-            setup = re.sub(r"^fix integrate_\w+ .*$", "", setup, flags=re.M)
+            setup = _frozen(_restart_setup(run_dir))
             numerics = json.loads((run_dir / "run.json").read_text())["parameters"]["numerics"]
             variants = _pair_variants(setup, numerics["h_m"])
             t = {name: [] for name in variants}       # pair ms per step, one per repeat
@@ -289,6 +307,100 @@ def pairs_cost(args) -> None:
                 "pair_over_run_step": round(allp / run["ms_per_step"], 3),
                 "samples_ms": {k: [round(x, 3) for x in v] for k, v in t.items()},
             }
+            print(json.dumps(out["profiles"][profile]), file=sys.stderr, flush=True)
+    print(json.dumps(out, indent=2))
+
+
+HALF_LIST_PROTOTYPE = ROOT / "benchmarks" / "prototypes" / "pair_dcmdt_rhosum_half.cpp"
+
+
+def _lammps_log(script: str, workdir: Path, name: str, ranks: int) -> str:
+    from dcmdt import lammps_env
+    inp, log = workdir / f"halflist_{name}.lmp", workdir / f"halflist_{name}.log"
+    inp.write_text(script)
+    proc = subprocess.run(lammps_env.command(str(inp), str(log), ranks), cwd=workdir,
+                          env=lammps_env.environment(), capture_output=True, text=True)
+    if proc.returncode or not log.exists():
+        raise SystemExit(f"halflist benchmark: {name} failed: {proc.stdout[-500:]}")
+    return log.read_text()
+
+
+def _step_ms(script: str, workdir: Path, name: str, steps: int, ranks: int) -> dict:
+    """Whole-step and neighbour-build ms per step of `steps` integrated steps."""
+    text = _lammps_log(script + f"\nrun 10 post no\nrun {steps}\n", workdir, name, ranks)
+    loop = float(re.findall(r"Loop time of ([\d.e+-]+) on", text)[-1])
+    neigh = float(re.findall(r"^Neigh\s+\|\s*[\d.e+-]+\s*\|\s*([\d.e+-]+)", text, re.M)[-1])
+    return {"step": 1e3 * loop / steps, "neigh": 1e3 * neigh / steps}
+
+
+def _densities_and_forces(script: str, workdir: Path, name: str, ranks: int) -> np.ndarray:
+    """id, type, rho (fluid), force of every atom after one force evaluation, by atom id."""
+    dump = workdir / f"halflist_{name}.txt"
+    _lammps_log(script + f"\nrun 0\nwrite_dump all custom {dump.name} id type c_rho fx fy fz "
+                "modify sort id format float %.17g\n", workdir, name, ranks)
+    return np.loadtxt(dump, skiprows=9)
+
+
+def halflist_cost(args) -> None:
+    """The half-list density summation prototype (benchmarks/prototypes/) against the stock
+    sph/rhosum on a mid-wave restart, at quick and paper resolution: first how far its
+    densities and forces are from the stock style's (1 and 2 ranks), then the cost, medians of
+    `--repeat` interleaved repeats: pair time on the frozen configuration (one rank) and the
+    whole integrated step with its neighbour builds (one rank; two ranks at quick)."""
+    import shutil
+    from dcmdt import lammps_plugin
+    steps = {"quick": 2000, "paper": 300}
+    out = {"benchmark": "engine_halflist", "repeat": args.repeat, "steps": steps, "profiles": {}}
+    with tempfile.TemporaryDirectory() as tmp:
+        lib = Path(tmp) / "libdcmdt_rhosum_half.so"
+        cxx = os.environ.get("CXX") or shutil.which("c++") or shutil.which("g++")
+        proc = subprocess.run(lammps_plugin.compile_command(cxx, HALF_LIST_PROTOTYPE, lib),
+                              capture_output=True, text=True)
+        if proc.returncode:
+            raise SystemExit(f"halflist benchmark: building the prototype failed: {proc.stderr[-800:]}")
+        for profile in ("quick", "paper"):
+            # through 1 s of wave (segment 1 contracting at quick), so the restart is mid-wave;
+            # on 2 ranks, so that the input balances the decomposition (it does not on 1 rank)
+            run = run_case(profile, "consistent", 2, 1.0 if profile == "quick" else 0.1, Path(tmp))
+            if run["status"] != "complete":
+                raise SystemExit(f"halflist benchmark: the {profile} set-up run failed: {run}")
+            run_dir = Path(run["run_dir"])
+            stock = f"plugin load {lib}\n" + _restart_setup(run_dir)
+            half = _replace(stock, "sph/rhosum", "dcmdt/rhosum/half")
+            agree = {}
+            for ranks in (1, 2):
+                a = _densities_and_forces(stock, run_dir, f"stock_{ranks}", ranks)
+                b = _densities_and_forces(half, run_dir, f"half_{ranks}", ranks)
+                fluid = a[:, 1] == 1
+                agree[f"{ranks}_ranks"] = {
+                    "rho_max_relative_difference": float(np.max(np.abs(b[fluid, 2] / a[fluid, 2] - 1))),
+                    "rho_identical_fraction": round(float(np.mean(a[fluid, 2] == b[fluid, 2])), 3),
+                    "force_max_difference_over_max_force":
+                        float(np.abs(b[:, 3:] - a[:, 3:]).max() / np.abs(a[:, 3:]).max())}
+            rank_sets = (1, 2) if profile == "quick" else (1,)
+            t = {k: [] for k in ["pair_stock", "pair_half"]
+                 + [f"{x}_{v}_{r}" for r in rank_sets for x in ("step", "neigh")
+                    for v in ("stock", "half")]}
+            for _ in range(args.repeat):        # interleaved: the machine's drift hits both
+                t["pair_stock"].append(_frozen_pair_ms(_frozen(stock), run_dir, "fs", steps[profile]))
+                t["pair_half"].append(_frozen_pair_ms(_frozen(half), run_dir, "fh", steps[profile]))
+                for r in rank_sets:
+                    for v, text in (("stock", stock), ("half", half)):
+                        m = _step_ms(text, run_dir, f"{v}_{r}", steps[profile], r)
+                        t[f"step_{v}_{r}"].append(m["step"])
+                        t[f"neigh_{v}_{r}"].append(m["neigh"])
+
+            def ratio(k_half, k_stock):
+                return round(statistics.median(h / s for h, s in zip(t[k_half], t[k_stock])), 3)
+
+            out["profiles"][profile] = {
+                "particles": run["particles"], "fluid_particles": run["fluid_particles"],
+                "agreement_with_stock": agree,
+                "median_ms_per_step": {k: round(statistics.median(v), 3) for k, v in t.items()},
+                "half_over_stock": {"pair_frozen": ratio("pair_half", "pair_stock"),
+                                    **{f"{x}_{r}_ranks": ratio(f"{x}_half_{r}", f"{x}_stock_{r}")
+                                       for r in rank_sets for x in ("step", "neigh")}},
+                "samples_ms": {k: [round(x, 4) for x in v] for k, v in t.items()}}
             print(json.dumps(out["profiles"][profile]), file=sys.stderr, flush=True)
     print(json.dumps(out, indent=2))
 

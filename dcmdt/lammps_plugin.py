@@ -79,8 +79,7 @@ def drag_library() -> tuple[Path | None, str]:
         os.close(fd)
     except OSError as exc:
         return _stock(f"no place to build dcmdt/drag: {exc}")
-    cmd = [cxx, *FLAGS, f"-I{include}", f"-I{mpi}", str(SOURCE), "-o", tmp,
-           f"-L{lammps_dir}", "-llammps", f"-Wl,-rpath,{lammps_dir}"]
+    cmd = compile_command(cxx, SOURCE, Path(tmp))
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     except (OSError, subprocess.SubprocessError) as exc:
@@ -92,6 +91,15 @@ def drag_library() -> tuple[Path | None, str]:
         return _stock(f"building dcmdt/drag failed: {last}")
     os.replace(tmp, lib)
     return lib, f"{STYLE} (compiled plugin {lib})"
+
+
+def compile_command(cxx: str, source: Path, output: Path) -> list[str]:
+    """The command that builds the LAMMPS plugin `source` into `output` against the lammps
+    wheel's library and headers (also used by benchmarks/engine.py for its prototypes)."""
+    lammps_dir = lammps_env.lmp_binary().parent
+    return [cxx, *FLAGS, f"-I{lammps_dir / 'include' / 'lammps'}", f"-I{_mpi_include()}",
+            str(source), "-o", str(output), f"-L{lammps_dir}", "-llammps",
+            f"-Wl,-rpath,{lammps_dir}"]
 
 
 def load_lines() -> list[str]:

@@ -1,0 +1,196 @@
+/* Prototype, not used by the twin: the summation density of sph/rhosum (Lucy kernel, 3d) on
+   a HALF neighbour list, measured by `python benchmarks/engine.py --cases halflist`
+   (docs/engine.md 6a). The stock style asks for a full list, so it visits every pair twice
+   and LAMMPS builds that full list beside the half list the other sub-styles share. Here each
+   pair is visited once and both sums are updated; the ghosts' shares are summed onto their
+   owners by reverse communication, then rho is sent forward as by the stock style. The sums
+   run in another order, so densities differ from the stock style's in their last bits.
+
+   pair_style dcmdt/rhosum/half NSTEP
+   pair_coeff I J h */
+
+#include "atom.h"
+#include "comm.h"
+#include "error.h"
+#include "force.h"
+#include "memory.h"
+#include "neigh_list.h"
+#include "neighbor.h"
+#include "pair.h"
+#include "update.h"
+#include "utils.h"
+
+using namespace LAMMPS_NS;
+
+namespace {
+
+// the plugin record LAMMPS' PLUGIN package reads (lammpsplugin.h, which the wheel does not ship)
+extern "C" {
+typedef void *(lammpsplugin_factory1)(void *);
+typedef void *(lammpsplugin_factory2)(void *, int, char **);
+typedef struct {
+  const char *version;
+  const char *style;
+  const char *name;
+  const char *info;
+  const char *author;
+  union {
+    lammpsplugin_factory1 *v1;
+    lammpsplugin_factory2 *v2;
+  } creator;
+  void *handle;
+} lammpsplugin_t;
+typedef void (*lammpsplugin_regfunc)(lammpsplugin_t *, void *);
+}
+
+class PairDcmdtRhosumHalf : public Pair {
+ public:
+  explicit PairDcmdtRhosumHalf(LAMMPS *lmp) : Pair(lmp)
+  {
+    restartinfo = 0; single_enable = 0; writedata = 0;
+    comm_forward = 1; comm_reverse = 1;
+  }
+  ~PairDcmdtRhosumHalf() override
+  {
+    if (allocated) {
+      memory->destroy(setflag); memory->destroy(cutsq); memory->destroy(cut);
+      memory->destroy(ih); memory->destroy(ihsq); memory->destroy(self);
+    }
+  }
+  void compute(int eflag, int vflag) override
+  {
+    ev_init(eflag, vflag);
+    double **x = atom->x;
+    double *rho = atom->rho;
+    const int *type = atom->type;
+    const double *mass = atom->mass;
+    const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
+    const int newton_pair = force->newton_pair;
+    const int inum = list->inum;
+    const int *ilist = list->ilist;
+    if (nstep != 0 && (update->ntimestep % nstep) == 0) {
+      for (int ii = 0; ii < inum; ii++) {
+        const int i = ilist[ii];
+        rho[i] = mass[type[i]] * self[type[i]];
+      }
+      if (newton_pair) for (int i = nlocal; i < nall; i++) rho[i] = 0.0;
+      for (int ii = 0; ii < inum; ii++) {
+        const int i = ilist[ii];
+        const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
+        const int itype = type[i];
+        const double mi = mass[itype];
+        const double *cutsq_i = cutsq[itype];
+        const double *ih_i = ih[itype];
+        const double *ihsq_i = ihsq[itype];
+        const int *jlist = list->firstneigh[i];
+        const int jnum = list->numneigh[i];
+        double rho_i = 0.0;
+        for (int jj = 0; jj < jnum; jj++) {
+          const int j = jlist[jj] & NEIGHMASK;
+          const int jtype = type[j];
+          const double dx = xi - x[j][0];
+          const double dy = yi - x[j][1];
+          const double dz = zi - x[j][2];
+          const double rsq = dx * dx + dy * dy + dz * dz;
+          if (rsq < cutsq_i[jtype]) {
+            double wf = 1.0 - rsq * ihsq_i[jtype];
+            wf = wf * wf;
+            wf = wf * wf;
+            wf = 2.1541870227086614782e0 * wf * ihsq_i[jtype] * ih_i[jtype];
+            rho_i += mass[jtype] * wf;
+            if (newton_pair || j < nlocal) rho[j] += mi * wf;
+          }
+        }
+        rho[i] += rho_i;
+      }
+      if (newton_pair) comm->reverse_comm(this);
+    }
+    comm->forward_comm(this);
+  }
+  void settings(int narg, char **arg) override
+  {
+    if (narg != 1) error->all(FLERR, "pair_style dcmdt/rhosum/half takes one argument: NSTEP");
+    nstep = utils::inumeric(FLERR, arg[0], false, lmp);
+  }
+  void coeff(int narg, char **arg) override
+  {
+    if (narg != 3) error->all(FLERR, "pair_coeff I J h for dcmdt/rhosum/half");
+    if (!allocated) allocate();
+    int ilo, ihi, jlo, jhi;
+    utils::bounds(FLERR, arg[0], 1, atom->ntypes, ilo, ihi, error);
+    utils::bounds(FLERR, arg[1], 1, atom->ntypes, jlo, jhi, error);
+    const double c = utils::numeric(FLERR, arg[2], false, lmp);
+    for (int i = ilo; i <= ihi; i++)
+      for (int j = (jlo > i ? jlo : i); j <= jhi; j++) { cut[i][j] = c; setflag[i][j] = 1; }
+  }
+  void init_style() override { neighbor->add_request(this); }
+  double init_one(int i, int j) override
+  {
+    if (setflag[i][j] == 0) error->all(FLERR, "pair_coeff for dcmdt/rhosum/half not set");
+    cut[j][i] = cut[i][j];
+    const double h = cut[i][j];
+    ih[i][j] = ih[j][i] = 1.0 / h;
+    ihsq[i][j] = ihsq[j][i] = ih[i][j] * ih[i][j];
+    if (i == j) self[i] = 2.1541870227086614782 / (h * h * h);
+    return cut[i][j];
+  }
+  int pack_forward_comm(int n, int *list_, double *buf, int, int *) override
+  {
+    const double *rho = atom->rho;
+    for (int i = 0; i < n; i++) buf[i] = rho[list_[i]];
+    return n;
+  }
+  void unpack_forward_comm(int n, int first_, double *buf) override
+  {
+    double *rho = atom->rho;
+    for (int i = 0; i < n; i++) rho[first_ + i] = buf[i];
+  }
+  int pack_reverse_comm(int n, int first_, double *buf) override
+  {
+    const double *rho = atom->rho;
+    for (int i = 0; i < n; i++) buf[i] = rho[first_ + i];
+    return n;
+  }
+  void unpack_reverse_comm(int n, int *list_, double *buf) override
+  {
+    double *rho = atom->rho;
+    for (int i = 0; i < n; i++) rho[list_[i]] += buf[i];
+  }
+ private:
+  int nstep = 1;
+  double **cut = nullptr, **ih = nullptr, **ihsq = nullptr;
+  double *self = nullptr;
+  void allocate()
+  {
+    allocated = 1;
+    const int n = atom->ntypes + 1;
+    memory->create(setflag, n, n, "pair:setflag");
+    for (int i = 0; i < n; i++) for (int j = 0; j < n; j++) setflag[i][j] = 0;
+    memory->create(cutsq, n, n, "pair:cutsq");
+    memory->create(cut, n, n, "pair:cut");
+    memory->create(ih, n, n, "pair:ih");
+    memory->create(ihsq, n, n, "pair:ihsq");
+    memory->create(self, n, "pair:self");
+    for (int i = 0; i < n; i++) self[i] = 0.0;
+  }
+};
+
+Pair *create_rhosum_half(LAMMPS *lmp)
+{
+  return new PairDcmdtRhosumHalf(lmp);
+}
+
+}    // namespace
+
+extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
+{
+  lammpsplugin_t plugin;
+  plugin.version = static_cast<LAMMPS *>(lmp)->version;
+  plugin.style = "pair";
+  plugin.name = "dcmdt/rhosum/half";
+  plugin.info = "sph/rhosum on a half neighbour list (a dcmdt benchmark prototype)";
+  plugin.author = "dcmdt developers";
+  plugin.creator.v1 = reinterpret_cast<lammpsplugin_factory1 *>(&create_rhosum_half);
+  plugin.handle = handle;
+  reinterpret_cast<lammpsplugin_regfunc>(regfunc)(&plugin, lmp);
+}
