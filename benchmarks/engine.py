@@ -367,9 +367,9 @@ def halflist_cost(args) -> None:
             run_dir = Path(run["run_dir"])
             stock = f"plugin load {lib}\n" + _restart_setup(run_dir)
             half = _replace(stock, "sph/rhosum", "dcmdt/rhosum/half")
-            agree = {}
+            agree, stock_runs = {}, {}
             for ranks in (1, 2):
-                a = _densities_and_forces(stock, run_dir, f"stock_{ranks}", ranks)
+                a = stock_runs[ranks] = _densities_and_forces(stock, run_dir, f"stock_{ranks}", ranks)
                 b = _densities_and_forces(half, run_dir, f"half_{ranks}", ranks)
                 fluid = a[:, 1] == 1
                 agree[f"{ranks}_ranks"] = {
@@ -377,6 +377,12 @@ def halflist_cost(args) -> None:
                     "rho_identical_fraction": round(float(np.mean(a[fluid, 2] == b[fluid, 2])), 3),
                     "force_max_difference_over_max_force":
                         float(np.abs(b[:, 3:] - a[:, 3:]).max() / np.abs(a[:, 3:]).max())}
+            # the scale of a 2-rank difference: the stock style itself on 2 ranks against 1
+            # (the decomposition moves coordinates by rounding errors, and the drag's flat
+            # weight ends at its cutoff)
+            a, b = stock_runs[1], stock_runs[2]
+            agree["stock_2_ranks_vs_1_rank_force_max_difference_over_max_force"] = float(
+                np.abs(b[:, 3:] - a[:, 3:]).max() / np.abs(a[:, 3:]).max())
             rank_sets = (1, 2) if profile == "quick" else (1,)
             t = {k: [] for k in ["pair_stock", "pair_half"]
                  + [f"{x}_{v}_{r}" for r in rank_sets for x in ("step", "neigh")
