@@ -25,6 +25,7 @@ from pathlib import Path
 from . import cache_dir, lammps_env
 
 SOURCE = Path(__file__).resolve().parent / "plugin" / "pair_dcmdt_drag.cpp"
+HEADER = SOURCE.with_name("dcmdt_plugin_record.h")     # included by SOURCE
 SWITCH = "DCMDT_COMPILED_DRAG"      # 1 (default): build and use the plugin; 0: the stock style
 STYLE = "dcmdt/drag"
 # no fused multiply-adds: the stock style's build has none, and the bit-identity needs the
@@ -66,8 +67,9 @@ def drag_library() -> tuple[Path | None, str]:
                                   timeout=60).stdout.splitlines()[:1]
     except (OSError, subprocess.SubprocessError) as exc:
         return _stock(f"the compiler {cxx} does not run: {exc}")
-    key = hashlib.sha256("\n".join([SOURCE.read_text(), lammps_env.lammps_version(),
-                                    str(lammps_dir), *compiler, *FLAGS]).encode()).hexdigest()[:16]
+    key = hashlib.sha256("\n".join([SOURCE.read_text(), HEADER.read_text(),
+                                    lammps_env.lammps_version(), str(lammps_dir), *compiler,
+                                    *FLAGS]).encode()).hexdigest()[:16]
     lib = cache_dir("plugin") / key / "libdcmdt_drag.so"
     if lib.exists():
         return lib, f"{STYLE} (compiled plugin {lib})"

@@ -20,28 +20,11 @@
 #include "update.h"
 #include "utils.h"
 
+#include "../../dcmdt/plugin/dcmdt_plugin_record.h"
+
 using namespace LAMMPS_NS;
 
 namespace {
-
-// the plugin record LAMMPS' PLUGIN package reads (lammpsplugin.h, which the wheel does not ship)
-extern "C" {
-typedef void *(lammpsplugin_factory1)(void *);
-typedef void *(lammpsplugin_factory2)(void *, int, char **);
-typedef struct {
-  const char *version;
-  const char *style;
-  const char *name;
-  const char *info;
-  const char *author;
-  union {
-    lammpsplugin_factory1 *v1;
-    lammpsplugin_factory2 *v2;
-  } creator;
-  void *handle;
-} lammpsplugin_t;
-typedef void (*lammpsplugin_regfunc)(lammpsplugin_t *, void *);
-}
 
 class PairDcmdtRhosumHalf : public Pair {
  public:
@@ -184,13 +167,7 @@ Pair *create_rhosum_half(LAMMPS *lmp)
 
 extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
 {
-  lammpsplugin_t plugin;
-  plugin.version = static_cast<LAMMPS *>(lmp)->version;
-  plugin.style = "pair";
-  plugin.name = "dcmdt/rhosum/half";
-  plugin.info = "sph/rhosum on a half neighbour list (a dcmdt benchmark prototype)";
-  plugin.author = "dcmdt developers";
-  plugin.creator.v1 = reinterpret_cast<lammpsplugin_factory1 *>(&create_rhosum_half);
-  plugin.handle = handle;
-  reinterpret_cast<lammpsplugin_regfunc>(regfunc)(&plugin, lmp);
+  dcmdt_register_pair(static_cast<LAMMPS *>(lmp)->version, lmp, handle, regfunc, "dcmdt/rhosum/half",
+                      "sph/rhosum on a half neighbour list (a dcmdt benchmark prototype)",
+                      reinterpret_cast<lammpsplugin_factory1 *>(&create_rhosum_half));
 }

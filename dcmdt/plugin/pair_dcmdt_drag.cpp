@@ -27,28 +27,11 @@
 #include <cmath>
 #include <cstring>
 
+#include "dcmdt_plugin_record.h"
+
 using namespace LAMMPS_NS;
 
 namespace {
-
-// the plugin record LAMMPS' PLUGIN package reads (lammpsplugin.h, which the wheel does not ship)
-extern "C" {
-typedef void *(lammpsplugin_factory1)(void *);
-typedef void *(lammpsplugin_factory2)(void *, int, char **);
-typedef struct {
-  const char *version;
-  const char *style;
-  const char *name;
-  const char *info;
-  const char *author;
-  union {
-    lammpsplugin_factory1 *v1;
-    lammpsplugin_factory2 *v2;
-  } creator;
-  void *handle;
-} lammpsplugin_t;
-typedef void (*lammpsplugin_regfunc)(lammpsplugin_t *, void *);
-}
 
 constexpr double TINY_DISTANCE = 1.0e-10;    // coincident pair: no direction, no force
 
@@ -211,13 +194,7 @@ Pair *create_drag(LAMMPS *lmp)
 
 extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
 {
-  lammpsplugin_t plugin;
-  plugin.version = static_cast<LAMMPS *>(lmp)->version;   // the loader compares it with itself
-  plugin.style = "pair";
-  plugin.name = "dcmdt/drag";
-  plugin.info = "dcmdt no-slip wall drag (the dissipative part of dpd/ext/tstat, without noise)";
-  plugin.author = "dcmdt developers";
-  plugin.creator.v1 = reinterpret_cast<lammpsplugin_factory1 *>(&create_drag);
-  plugin.handle = handle;
-  reinterpret_cast<lammpsplugin_regfunc>(regfunc)(&plugin, lmp);
+  dcmdt_register_pair(static_cast<LAMMPS *>(lmp)->version, lmp, handle, regfunc, "dcmdt/drag",
+                      "dcmdt no-slip wall drag (the dissipative part of dpd/ext/tstat, without noise)",
+                      reinterpret_cast<lammpsplugin_factory1 *>(&create_drag));
 }
