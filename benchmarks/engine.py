@@ -14,7 +14,7 @@ not counted. Medians over `--repeat` runs. Extrapolations:
     python benchmarks/engine.py --cases knobs --repeat 3   # quick, 2 ranks: the cost knobs
     python benchmarks/engine.py --cases pairs --repeat 3   # where the pair forces' time goes
     python benchmarks/engine.py --cases target    # issue 2's target, end to end (~4-7 min)
-    python benchmarks/engine.py --cases halflist --repeat 5  # the half-list density prototype
+    python benchmarks/engine.py --cases halflist --repeat 3  # half-list density prototype (~4 min)
 
 The target case makes the run issue 2's target names (60 s of slow wave on `quick`, LOVIS,
 fill 0.6, two ranks, the default settling: `quick_60s_wall_s` against 180 s), end to end, and
@@ -354,6 +354,8 @@ def halflist_cost(args) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         lib = Path(tmp) / "libdcmdt_rhosum_half.so"
         cxx = os.environ.get("CXX") or shutil.which("c++") or shutil.which("g++")
+        if not cxx:
+            raise SystemExit("halflist benchmark: no C++ compiler to build the prototype with")
         proc = subprocess.run(lammps_plugin.compile_command(cxx, HALF_LIST_PROTOTYPE, lib),
                               capture_output=True, text=True)
         if proc.returncode:
