@@ -212,7 +212,8 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
     plan = lammps_input.make_plan(p)
     schedule = motility.schedule_for(p.motility, p.geometry, t0=p.numerics.settle_s)
     prov = provenance(cfg)
-    last = _resume_point(rd, prev is not None)
+    thermo_rows = _read_thermo_csv(out / "thermo.csv") if prev else []
+    last = _resume_point(rd, thermo_rows) if prev else None
     if last:
         start, first_chunk, first_step = last["file"], last["chunk"] + 1, last["step"]
         tone = last.get("tone", 0.0)
@@ -225,7 +226,7 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
         for f in (out / sub).glob(f"{prefix}*.lammpstrj.gz"):
             if int(f.name[len(prefix):len(prefix) + 4]) >= first_chunk:
                 f.unlink()
-    thermo_rows = _read_thermo_csv(out / "thermo.csv", max_step=first_step)
+    thermo_rows = [r for r in thermo_rows if r["step"] <= first_step] if first_step else []
     write_json(out / "config.json", {"config": cfg, "resolved": p.to_dict(),
                                       "geometry": particles.summary(p.geometry)})
     (out / "in.lmp").write_text(lammps_input.input_script(p, particles, schedule, plan, start,
@@ -347,28 +348,25 @@ def ensure_run(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1,
     return simulate(p, cfg, Path(out), ranks=ranks, resume=status is not None, quiet=quiet), True
 
 
-def _resume_point(rd: RunDirectory, resuming: bool) -> dict | None:
-    """The newest checkpoint whose restart file exists and whose thermo rows are all on disk
-    (a resumed run continues thermo.csv from it without a gap); None: start from step 0."""
-    if not resuming:
-        return None
-    rows = _read_thermo_csv(rd.path / "thermo.csv", max_step=float("inf"))
-    covered = max((int(r["step"]) for r in rows), default=0)
+def _resume_point(rd: RunDirectory, thermo_rows: list[dict]) -> dict | None:
+    """The newest checkpoint whose restart file exists and whose thermo rows (`thermo_rows`,
+    the run's thermo.csv as read) are all on disk: a resumed run continues thermo.csv from it
+    without a gap. None: start again from step 0."""
+    covered = max((int(r["step"]) for r in thermo_rows), default=0)
     usable = [c for c in rd.checkpoints()
               if c["step"] <= covered and (rd.path / c["file"]).exists()]
     return usable[-1] if usable else None
 
 
-def _read_thermo_csv(path: Path, max_step: float) -> list[dict]:
-    if not path.exists() or max_step == 0:
+def _read_thermo_csv(path: Path) -> list[dict]:
+    """The complete rows of a run's thermo.csv (none if there is no file)."""
+    if not path.exists():
         return []
     rows = []
     with open(path, newline="") as fh:
         for rec in csv.DictReader(fh):
             if None in rec.values() or "" in rec.values():
                 break        # the last row of a killed run, cut off mid-line
-            if float(rec["step"]) > max_step:
-                break
             row = {k: float(rec[k]) for k in THERMO_KEYS}
             row["occlusion"] = [float(v) for k, v in rec.items() if k.startswith("occlusion_")]
             rows.append(row)

@@ -14,6 +14,10 @@ from dcmdt.runner import THERMO_KEYS, RunDirectory, _read_thermo_csv, _resume_po
 SEGMENTS = 3
 
 
+def _resume_from(rd):
+    return _resume_point(rd, _read_thermo_csv(rd.path / "thermo.csv"))
+
+
 def _run_dir(tmp_path, thermo_steps, checkpoint_steps, cut_last_row=False):
     (tmp_path / "checkpoints").mkdir()
     with open(tmp_path / "thermo.csv", "w", newline="") as fh:
@@ -35,23 +39,22 @@ def _run_dir(tmp_path, thermo_steps, checkpoint_steps, cut_last_row=False):
 
 def test_resumes_from_the_newest_checkpoint_its_thermo_rows_reach(tmp_path):
     rd = _run_dir(tmp_path, range(0, 601, 50), [200, 400, 800])   # rows end at 600
-    assert _resume_point(rd, resuming=True)["step"] == 400
-    assert _resume_point(rd, resuming=False) is None
+    assert _resume_from(rd)["step"] == 400
 
 
 def test_a_checkpoint_whose_restart_file_is_gone_is_not_used(tmp_path):
     rd = _run_dir(tmp_path, range(0, 1001, 50), [200, 400, 800])
     (tmp_path / "checkpoints" / f"ckpt_{800:09d}.restart").unlink()
-    assert _resume_point(rd, resuming=True)["step"] == 400
+    assert _resume_from(rd)["step"] == 400
 
 
 def test_no_covered_checkpoint_starts_again_from_step_zero(tmp_path):
     rd = _run_dir(tmp_path, range(0, 151, 50), [200, 400])
-    assert _resume_point(rd, resuming=True) is None
+    assert _resume_from(rd) is None
 
 
 def test_a_row_cut_off_mid_line_is_not_read(tmp_path):
     rd = _run_dir(tmp_path, range(0, 601, 50), [400], cut_last_row=True)
-    rows = _read_thermo_csv(tmp_path / "thermo.csv", max_step=float("inf"))
+    rows = _read_thermo_csv(tmp_path / "thermo.csv")
     assert [int(r["step"]) for r in rows] == list(range(0, 551, 50))   # 600's row replaced by the cut one
-    assert _resume_point(rd, resuming=True)["step"] == 400
+    assert _resume_from(rd)["step"] == 400
