@@ -246,18 +246,30 @@ def _frozen(setup: str) -> str:
     return re.sub(r"^fix integrate_\w+ .*$", "", setup, flags=re.M)
 
 
+def _lammps_log(script: str, workdir: Path, name: str, ranks: int = 1) -> str:
+    """Run the LAMMPS input `script` (as `name`.lmp in `workdir`) on `ranks`; its log."""
+    from dcmdt import lammps_env
+    inp, log = workdir / f"{name}.lmp", workdir / f"{name}.log"
+    inp.write_text(script)
+    proc = subprocess.run(lammps_env.command(str(inp), str(log), ranks), cwd=workdir,
+                          env=lammps_env.environment(), capture_output=True, text=True)
+    if proc.returncode or not log.exists():
+        raise SystemExit(f"benchmark input {name} failed: {proc.stdout[-500:]}")
+    return log.read_text()
+
+
+def _section_ms(log: str, section: str, steps: int) -> float:
+    """ms per step of one section (Pair, Neigh, ...) of the last run's timing breakdown."""
+    t = re.findall(rf"^{section}\s+\|\s*[\d.e+-]+\s*\|\s*([\d.e+-]+)", log, re.M)
+    if not t:
+        raise SystemExit(f"benchmark: no {section} time in the LAMMPS log")
+    return 1e3 * float(t[-1]) / steps
+
+
 def _frozen_pair_ms(script: str, workdir: Path, name: str, steps: int) -> float:
     """Pair time per step (LAMMPS' timing breakdown) of `steps` steps without integration."""
-    from dcmdt import lammps_env
-    inp, log = workdir / f"pairs_{name}.lmp", workdir / f"pairs_{name}.log"
-    inp.write_text(script + f"\nrun 10 post no\nrun {steps}\n")
-    proc = subprocess.run(lammps_env.command(str(inp), str(log), 1), cwd=workdir,
-                          env=lammps_env.environment(), capture_output=True, text=True)
-    text = log.read_text() if log.exists() else ""
-    m = re.search(r"^Pair\s+\|\s*[\d.e+-]+\s*\|\s*([\d.e+-]+)", text, re.M)
-    if proc.returncode or not m:
-        raise SystemExit(f"pairs benchmark: variant {name} failed: {proc.stdout[-500:]}")
-    return 1e3 * float(m.group(1)) / steps
+    log = _lammps_log(script + f"\nrun 10 post no\nrun {steps}\n", workdir, f"pairs_{name}")
+    return _section_ms(log, "Pair", steps)
 
 
 def pairs_cost(args) -> None:
@@ -314,31 +326,25 @@ def pairs_cost(args) -> None:
 HALF_LIST_PROTOTYPE = ROOT / "benchmarks" / "prototypes" / "pair_dcmdt_rhosum_half.cpp"
 
 
-def _lammps_log(script: str, workdir: Path, name: str, ranks: int) -> str:
-    from dcmdt import lammps_env
-    inp, log = workdir / f"halflist_{name}.lmp", workdir / f"halflist_{name}.log"
-    inp.write_text(script)
-    proc = subprocess.run(lammps_env.command(str(inp), str(log), ranks), cwd=workdir,
-                          env=lammps_env.environment(), capture_output=True, text=True)
-    if proc.returncode or not log.exists():
-        raise SystemExit(f"halflist benchmark: {name} failed: {proc.stdout[-500:]}")
-    return log.read_text()
-
-
 def _step_ms(script: str, workdir: Path, name: str, steps: int, ranks: int) -> dict:
     """Whole-step and neighbour-build ms per step of `steps` integrated steps."""
-    text = _lammps_log(script + f"\nrun 10 post no\nrun {steps}\n", workdir, name, ranks)
+    text = _lammps_log(script + f"\nrun 10 post no\nrun {steps}\n", workdir,
+                       f"halflist_{name}", ranks)
     loop = float(re.findall(r"Loop time of ([\d.e+-]+) on", text)[-1])
-    neigh = float(re.findall(r"^Neigh\s+\|\s*[\d.e+-]+\s*\|\s*([\d.e+-]+)", text, re.M)[-1])
-    return {"step": 1e3 * loop / steps, "neigh": 1e3 * neigh / steps}
+    return {"step": 1e3 * loop / steps, "neigh": _section_ms(text, "Neigh", steps)}
 
 
 def _densities_and_forces(script: str, workdir: Path, name: str, ranks: int) -> np.ndarray:
     """id, type, rho (fluid), force of every atom after one force evaluation, by atom id."""
     dump = workdir / f"halflist_{name}.txt"
     _lammps_log(script + f"\nrun 0\nwrite_dump all custom {dump.name} id type c_rho fx fy fz "
-                "modify sort id format float %.17g\n", workdir, name, ranks)
+                "modify sort id format float %.17g\n", workdir, f"halflist_{name}", ranks)
     return np.loadtxt(dump, skiprows=9)
+
+
+def _force_difference(a: np.ndarray, b: np.ndarray) -> float:
+    """Largest force difference of two `_densities_and_forces` tables / the largest force."""
+    return float(np.abs(b[:, 3:] - a[:, 3:]).max() / np.abs(a[:, 3:]).max())
 
 
 def halflist_cost(args) -> None:
@@ -347,13 +353,12 @@ def halflist_cost(args) -> None:
     densities and forces are from the stock style's (1 and 2 ranks), then the cost, medians of
     `--repeat` interleaved repeats: pair time on the frozen configuration (one rank) and the
     whole integrated step with its neighbour builds (one rank; two ranks at quick)."""
-    import shutil
     from dcmdt import lammps_plugin
     steps = {"quick": 2000, "paper": 300}
     out = {"benchmark": "engine_halflist", "repeat": args.repeat, "steps": steps, "profiles": {}}
     with tempfile.TemporaryDirectory() as tmp:
         lib = Path(tmp) / "libdcmdt_rhosum_half.so"
-        cxx = os.environ.get("CXX") or shutil.which("c++") or shutil.which("g++")
+        cxx = lammps_plugin.cxx_compiler()
         if not cxx:
             raise SystemExit("halflist benchmark: no C++ compiler to build the prototype with")
         proc = subprocess.run(lammps_plugin.compile_command(cxx, HALF_LIST_PROTOTYPE, lib),
@@ -377,14 +382,12 @@ def halflist_cost(args) -> None:
                 agree[f"{ranks}_ranks"] = {
                     "rho_max_relative_difference": float(np.max(np.abs(b[fluid, 2] / a[fluid, 2] - 1))),
                     "rho_identical_fraction": round(float(np.mean(a[fluid, 2] == b[fluid, 2])), 3),
-                    "force_max_difference_over_max_force":
-                        float(np.abs(b[:, 3:] - a[:, 3:]).max() / np.abs(a[:, 3:]).max())}
+                    "force_max_difference_over_max_force": _force_difference(a, b)}
             # the scale of a 2-rank difference: the stock style itself on 2 ranks against 1
             # (the decomposition moves coordinates by rounding errors, and the drag's flat
             # weight ends at its cutoff)
-            a, b = stock_runs[1], stock_runs[2]
-            agree["stock_2_ranks_vs_1_rank_force_max_difference_over_max_force"] = float(
-                np.abs(b[:, 3:] - a[:, 3:]).max() / np.abs(a[:, 3:]).max())
+            agree["stock_2_ranks_vs_1_rank_force_max_difference_over_max_force"] = (
+                _force_difference(stock_runs[1], stock_runs[2]))
             rank_sets = (1, 2) if profile == "quick" else (1,)
             t = {k: [] for k in ["pair_stock", "pair_half"]
                  + [f"{x}_{v}_{r}" for r in rank_sets for x in ("step", "neigh")

@@ -55,7 +55,7 @@ def drag_library() -> tuple[Path | None, str]:
                          "the compiled drag, the default) and 0 (the stock dpd/ext/tstat)")
     if switch == "0":
         return _stock(f"{SWITCH}=0")
-    cxx = os.environ.get("CXX") or shutil.which("c++") or shutil.which("g++")
+    cxx = cxx_compiler()
     if not cxx:
         return _stock("no C++ compiler found to build dcmdt/drag")
     lammps_dir = lammps_env.lmp_binary().parent
@@ -93,6 +93,11 @@ def drag_library() -> tuple[Path | None, str]:
         return _stock(f"building dcmdt/drag failed: {last}")
     os.replace(tmp, lib)
     return lib, f"{STYLE} (compiled plugin {lib})"
+
+
+def cxx_compiler() -> str | None:
+    """The C++ compiler plugins are built with: $CXX, else c++ or g++ on the PATH."""
+    return os.environ.get("CXX") or shutil.which("c++") or shutil.which("g++")
 
 
 def compile_command(cxx: str, source: Path, output: Path) -> list[str]:

@@ -213,7 +213,7 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
     schedule = motility.schedule_for(p.motility, p.geometry, t0=p.numerics.settle_s)
     prov = provenance(cfg)
     thermo_rows = _read_thermo_csv(out / "thermo.csv") if prev else []
-    last = _resume_point(rd, thermo_rows) if prev else None
+    last = _resume_point(rd, thermo_rows)       # None for a new run: no checkpoints
     if last:
         start, first_chunk, first_step = last["file"], last["chunk"] + 1, last["step"]
         tone = last.get("tone", 0.0)
