@@ -121,6 +121,9 @@ def _kill_after_checkpoint(out, args: list[str], after_step: int) -> None:
     while time.time() < deadline:
         if ckpt.exists() and any(c["step"] > after_step for c in json.loads(ckpt.read_text())):
             break
+        # a run that ended before the checkpoint cannot be interrupted: say so now, not at
+        # the deadline
+        assert proc.poll() is None, f"dcmdt simulate exited ({proc.returncode}) before a checkpoint"
         time.sleep(0.2)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
