@@ -14,19 +14,19 @@ not counted. Medians over `--repeat` runs. Extrapolations:
     python benchmarks/engine.py --cases knobs --repeat 3   # quick, 2 ranks: the cost knobs
     python benchmarks/engine.py --cases pairs --repeat 3   # where the pair forces' time goes
     python benchmarks/engine.py --cases target    # issue 2's target, end to end (~4-7 min)
-    python benchmarks/engine.py --cases halflist --repeat 3  # half-list density prototype (~4 min)
+    python benchmarks/engine.py --cases halflist --repeat 3  # half-list density vs stock (~4 min)
 
 The target case makes the run issue 2's target names (60 s of slow wave on `quick`, LOVIS,
 fill 0.6, two ranks, the default settling: `quick_60s_wall_s` against 180 s), end to end, and
 beside it the machine's speed: the steady cost of 1 s of wave on `quick`, one rank, with the
-stock drag, as in the cost table of docs/engine.md 6 (`machine_particle_steps_per_s_per_core`;
-the table's machine gave 1,585,380), so that figures from machines of different speed can be
-compared.
+stock styles and skin 0.25 h, as in the cost table of docs/engine.md 6
+(`machine_particle_steps_per_s_per_core`; the table's machine gave 1,585,380), so that figures
+from machines of different speed can be compared.
 
-The knobs case measures the two cost settings of the default side by side (medians of
-interleaved repeats): the neighbour skin (`numerics.neighbor_skin_over_h`: default 0.25, 0.1
-measured) and the acoustic CFL number (`numerics.consistent.cfl`: default 0.25, 0.3 measured);
-docs/engine.md 6a says why the default keeps both.
+The knobs case measures the two cost settings side by side (medians of interleaved repeats):
+the neighbour skin (`numerics.neighbor_skin_over_h`: 0.25 and the default 0.1) and the acoustic
+CFL number (`numerics.consistent.cfl`: the default 0.25 and 0.3); docs/engine.md 6a says why
+the default takes the skin and not the CFL.
 
 The pairs case splits the pair forces (the largest part of a step) into their sub-styles:
 each variant of the default's input is run on one frozen configuration (a settled run's last
@@ -34,10 +34,10 @@ checkpoint, the integrators left out, so no list is rebuilt and every variant vi
 pairs), and the pair time per step of the variants is differenced (`pairs_cost`). With the
 compiled drag in use (dcmdt.lammps_plugin) the stock `dpd/ext/tstat` is one more variant.
 
-The halflist case measures the density summation on a half neighbour list, a prototype
-plugin style (benchmarks/prototypes/pair_dcmdt_rhosum_half.cpp) that the twin does not use:
-how far its densities and forces are from the stock sph/rhosum's on a mid-wave restart, and
-its cost beside the stock style's (docs/engine.md 6a).
+The halflist case measures the twin's density summation on a half neighbour list (the plugin
+style `dcmdt/rhosum`, dcmdt/plugin/pair_dcmdt_rhosum.cpp) against the stock sph/rhosum it
+replaces: how far its densities and forces are from the stock style's on a mid-wave restart,
+and its cost beside the stock style's (docs/engine.md 6a).
 
 The rheology case compares whole-run wall time (LAMMPS set-ups and the Python strain-rate
 update between the sub-runs included), measured side by side in one invocation.
@@ -165,9 +165,9 @@ def main() -> None:
                       "ratios": ratios}, indent=2))
 
 
-DEFAULT_KNOBS = "skin 0.25, CFL 0.25"
-KNOBS = {DEFAULT_KNOBS: ("numerics.neighbor_skin_over_h=0.25", "numerics.consistent.cfl=0.25"),
-         "skin 0.1, CFL 0.25": ("numerics.neighbor_skin_over_h=0.1", "numerics.consistent.cfl=0.25"),
+DEFAULT_KNOBS = "skin 0.1, CFL 0.25"
+KNOBS = {"skin 0.25, CFL 0.25": ("numerics.neighbor_skin_over_h=0.25", "numerics.consistent.cfl=0.25"),
+         DEFAULT_KNOBS: ("numerics.neighbor_skin_over_h=0.1", "numerics.consistent.cfl=0.25"),
          "skin 0.1, CFL 0.3": ("numerics.neighbor_skin_over_h=0.1", "numerics.consistent.cfl=0.3")}
 
 
@@ -211,20 +211,20 @@ def _pair_variants(setup: str, h_m: float) -> dict[str, str]:
     lines = setup.splitlines()
     style = next(l for l in lines if l.startswith("pair_style hybrid/overlay"))
     token = " dcmdt/drag " if " dcmdt/drag " in style else " dpd/ext/tstat "
+    rhosum = "dcmdt/rhosum" if " dcmdt/rhosum " in style else "sph/rhosum"
     drag = style[style.index(token):]
     no_drag = "\n".join(l for l in lines if token not in l or l == style)
     no_wall = "\n".join(l for l in lines if not re.match(r"pair_coeff 1 [234] ", l))
     wall_styles = style[style.index(" soft "):]
     no_wall = _replace(no_wall, style, style.replace(wall_styles, "")) + "\npair_coeff 1 2*4 none"
     neighbor = next(l for l in lines if l.startswith("neighbor "))
-    small_skin = f"neighbor {0.1 * h_m:.6e} bin"
     variants = {
         "all": setup,
-        "density_summation_off": _replace(setup, "sph/rhosum 1 ", "sph/rhosum 0 "),
+        "density_summation_off": _replace(setup, f"{rhosum} 1 ", f"{rhosum} 0 "),
         "drag_off": _replace(no_drag, style, style.replace(drag, "")),
         "wall_coupling_off": no_wall,
-        "fluid_momentum_only": _replace(no_wall, "sph/rhosum 1 ", "sph/rhosum 0 "),
-        "skin_0.1h": _replace(setup, neighbor, small_skin),
+        "fluid_momentum_only": _replace(no_wall, f"{rhosum} 1 ", f"{rhosum} 0 "),
+        "skin_0.25h": _replace(setup, neighbor, f"neighbor {0.25 * h_m:.6e} bin"),
     }
     if token == " dcmdt/drag ":       # the stock style the plugin replaces (same forces)
         cut = drag.split()[1]
@@ -313,7 +313,7 @@ def pairs_cost(args) -> None:
                 "pair_ms_per_step_by_part": parts,
                 "share_of_pair": {k: round(v / allp, 3) for k, v in parts.items()
                                   if v is not None},
-                "skin_0.1h_pair_over_default": part(lambda i: t["skin_0.1h"][i] / t["all"][i]),
+                "skin_0.25h_pair_over_default": part(lambda i: t["skin_0.25h"][i] / t["all"][i]),
                 "default_pair_over_stock_drag": (part(lambda i: t["all"][i] / t["stock_drag"][i])
                                                  if "stock_drag" in t else None),
                 "pair_over_run_step": round(allp / run["ms_per_step"], 3),
@@ -321,9 +321,6 @@ def pairs_cost(args) -> None:
             }
             print(json.dumps(out["profiles"][profile]), file=sys.stderr, flush=True)
     print(json.dumps(out, indent=2))
-
-
-HALF_LIST_PROTOTYPE = ROOT / "benchmarks" / "prototypes" / "pair_dcmdt_rhosum_half.cpp"
 
 
 def _step_ms(script: str, workdir: Path, name: str, steps: int, ranks: int) -> dict:
@@ -348,23 +345,18 @@ def _force_difference(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def halflist_cost(args) -> None:
-    """The half-list density summation prototype (benchmarks/prototypes/) against the stock
-    sph/rhosum on a mid-wave restart, at quick and paper resolution: first how far its
+    """The twin's half-list density summation (`dcmdt/rhosum`) against the stock sph/rhosum
+    on a mid-wave restart, at quick and paper resolution: first how far its
     densities and forces are from the stock style's (1 and 2 ranks), then the cost, medians of
     `--repeat` interleaved repeats: pair time on the frozen configuration (one rank) and the
     whole integrated step with its neighbour builds (one rank; two ranks at quick)."""
     from dcmdt import lammps_plugin
     steps = {"quick": 2000, "paper": 300}
     out = {"benchmark": "engine_halflist", "repeat": args.repeat, "steps": steps, "profiles": {}}
+    if not lammps_plugin.compiled("rhosum"):
+        raise SystemExit(f"halflist benchmark: the twin's plugin is not in use: "
+                         f"{lammps_plugin.choice()['density_summation']}")
     with tempfile.TemporaryDirectory() as tmp:
-        lib = Path(tmp) / "libdcmdt_rhosum_half.so"
-        cxx = lammps_plugin.cxx_compiler()
-        if not cxx:
-            raise SystemExit("halflist benchmark: no C++ compiler to build the prototype with")
-        proc = subprocess.run(lammps_plugin.compile_command(cxx, HALF_LIST_PROTOTYPE, lib),
-                              capture_output=True, text=True)
-        if proc.returncode:
-            raise SystemExit(f"halflist benchmark: building the prototype failed: {proc.stderr[-800:]}")
         for profile in ("quick", "paper"):
             # through 1 s of wave (segment 1 contracting at quick), so the restart is mid-wave;
             # on 2 ranks, so that the input balances the decomposition (it does not on 1 rank)
@@ -372,8 +364,8 @@ def halflist_cost(args) -> None:
             if run["status"] != "complete":
                 raise SystemExit(f"halflist benchmark: the {profile} set-up run failed: {run}")
             run_dir = Path(run["run_dir"])
-            stock = f"plugin load {lib}\n" + _restart_setup(run_dir)
-            half = _replace(stock, "sph/rhosum", "dcmdt/rhosum/half")
+            half = _restart_setup(run_dir)
+            stock = _replace(half, "dcmdt/rhosum", "sph/rhosum")
             agree, stock_runs = {}, {}
             for ranks in (1, 2):
                 a = stock_runs[ranks] = _densities_and_forces(stock, run_dir, f"stock_{ranks}", ranks)
@@ -421,10 +413,11 @@ def target_cost() -> None:
     from dcmdt import lammps_plugin
     target_s = 180.0
     with tempfile.TemporaryDirectory() as tmp:
-        # the machine's speed with the stock drag, as the table was measured (the plugin is
-        # x 0.87 of it)
+        # the machine's speed with the stock styles and the skin 0.25 h, as the table was
+        # measured
         ref = run_case("quick", "consistent", 1, 1.0, Path(tmp),
-                       env={**os.environ, lammps_plugin.SWITCH: "0"})
+                       extra=("--set", "numerics.neighbor_skin_over_h=0.25"),
+                       env={**os.environ, lammps_plugin.SWITCH: "none"})
         run = run_case("quick", "consistent", 2, 60.0, Path(tmp),
                        extra=("--fluid", "LOVIS", "--fill", "0.6"), short_settle=False)
         if run["status"] != "complete" or ref["status"] != "complete":
@@ -436,6 +429,7 @@ def target_cost() -> None:
            "quick_60s_particle_steps_per_s": meta["particle_steps_per_second"],
            "max_density_deviation": meta["max_density_deviation"],
            "leaked_particles": meta["leaked_particles"], "wall_drag": meta["wall_drag"],
+           "density_summation": meta["density_summation"],
            # the cost table's "quick, consistent, 1 rank" figure, here and where it was measured
            "machine_particle_steps_per_s_per_core": ref["particle_steps_per_s_per_core"],
            "cost_table_particle_steps_per_s_per_core": 1_585_380}

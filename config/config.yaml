@@ -86,10 +86,9 @@ numerics:
   settle_s: 1.5                      # damped settling (3 stages, damping 1, 0.1, 0.01x) before the wave
   # dt divides the output interval into whole 10 ms drive refreshes (exact resume; docs/engine.md)
   drive_aligned_time_step: true
-  # neighbour-list skin / kernel support: cost only (lists are checked every step); 0.1 costs
-  # 0.88x of 0.25 per step at quick, but moves the chaotic trajectories, and the test
-  # profile's weakest discovery case (occlusion x 1.15) flips with them (docs/engine.md 6a)
-  neighbor_skin_over_h: 0.25
+  # neighbour-list skin / kernel support: cost only (lists are checked every step, rebuilt
+  # every ~18 steps at 0.1); 0.1 costs 0.88x of 0.25 per step at quick (docs/engine.md 6a)
+  neighbor_skin_over_h: 0.1
   settle_damping_kg_s_per_kg: 200.0  # fix viscous gamma / particle mass during settling
 
 # Model extensions (issue 3; docs/extensions.md): all off by default. Public names for

@@ -2,7 +2,9 @@
 
 Model in LAMMPS terms:
 - fluid (type 1): SPH, `fix sph`, gravity; Tait EOS; Morris (physical, calibrated) or Monaghan
-  viscosity; summation density (`sph/rhosum` every step) in both numerics sets.
+  viscosity; summation density every step in both numerics sets, by the plugin style
+  `dcmdt/rhosum` (`sph/rhosum`'s sums on a half list; dcmdt.lammps_plugin), or where it cannot
+  be built the stock `sph/rhosum`.
 - membrane (types 2 driven, 3 passive): harmonic bonds (K = k/2), a stiff 3D tether
   `spring/self` (K = k) to the neutral position, damping `fix viscous`, and on driven particles
   the radial force -K occ(t) R r_hat that moves the tether's equilibrium to R_p - occ(t) R:
@@ -133,8 +135,11 @@ def pair_section(p: SimulationParams) -> list[str]:
     classes = rheology.classes_for(p)
     ftypes = classes.types if classes else (1,)
     styles = []
+    # the summation density: the plugin's half-list style, or the stock one (the same sums in
+    # another order; dcmdt.lammps_plugin)
+    rhosum = lammps_plugin.DENSITY if lammps_plugin.compiled("rhosum") else "sph/rhosum"
     if n.density == "summation":
-        styles.append("sph/rhosum 1")
+        styles.append(f"{rhosum} 1")
     sph_style = "sph/taitwater/morris" if n.viscosity == "morris" else "sph/taitwater"
     styles.append(sph_style)
     # The no-slip drag reaches a quarter fluid spacing beyond the soft wall
@@ -142,10 +147,10 @@ def pair_section(p: SimulationParams) -> list[str]:
     # layer sits at the soft wall's cutoff, where a DPD weight (1 - r/rc)^ws vanishes
     # (measured: a pipe with ws = 1 and the soft cutoff slid like a plug; docs/engine.md).
     rd = n.wall_friction_cutoff_m
-    compiled = lammps_plugin.drag_library()[0] is not None
+    compiled = lammps_plugin.compiled("drag")
     # the stock style's temperature 0 and weight exponents 0 (flat weight, no noise), or the
     # plugin style that computes the same force without the noise it would scale by 0
-    drag = (f"{lammps_plugin.STYLE} {rd:.6e}" if compiled
+    drag = (f"{lammps_plugin.DRAG} {rd:.6e}" if compiled
             else f"dpd/ext/tstat 0.0 0.0 {rd:.6e} {p.run.seed}")
     styles += [f"soft {rc:.6e}", drag]
     if n.core_range_m > 0:
@@ -155,7 +160,7 @@ def pair_section(p: SimulationParams) -> list[str]:
     if n.density == "summation":
         for a_, ta in enumerate(ftypes):
             for tb in ftypes[a_:] + wall_types:
-                out.append(f"pair_coeff {min(ta, tb)} {max(ta, tb)} sph/rhosum {n.h_density_m:.6e}")
+                out.append(f"pair_coeff {min(ta, tb)} {max(ta, tb)} {rhosum} {n.h_density_m:.6e}")
     for a_, ta in enumerate(ftypes):
         for b_ in range(a_, len(ftypes)):
             tb = ftypes[b_]
@@ -175,7 +180,7 @@ def pair_section(p: SimulationParams) -> list[str]:
             g = n.wall_friction_gamma_kg_s
         for t in wall_types:
             out.append(f"pair_coeff {min(ta, t)} {max(ta, t)} soft {n.wall_soft_A_J:.6e} {rc:.6e}")
-            coeffs = (f"{lammps_plugin.STYLE} {g:.6e} {g:.6e}" if compiled
+            coeffs = (f"{lammps_plugin.DRAG} {g:.6e} {g:.6e}" if compiled
                       else f"dpd/ext/tstat {g:.6e} {g:.6e} 0.0 0.0")
             out.append(f"pair_coeff {min(ta, t)} {max(ta, t)} {coeffs} {rd:.6e}")
     if n.core_range_m > 0:     # anti-clumping core between fluid particles (config.py)

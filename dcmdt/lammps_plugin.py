@@ -1,15 +1,24 @@
-"""The twin's compiled LAMMPS plugin: the no-slip wall drag without its noise generator.
+"""The twin's compiled LAMMPS plugin: two pair styles that the stock ones do more slowly.
 
-The wall drag is the dissipative part of a DPD interaction. The stock `dpd/ext/tstat` at zero
-temperature computes it, plus a random force of amplitude 0 for which it draws four Gaussian
-numbers per fluid-wall pair: 16-24 % of the twin's pair time (docs/engine.md 6). The plugin
-pair style `dcmdt/drag` (dcmdt/plugin/pair_dcmdt_drag.cpp) evaluates the same expression in the
-same order and nothing else, so its trajectories equal the stock style's bit for bit
-(tests/test_plugin.py). It is compiled once per LAMMPS build against the headers the
-`lammps` wheel ships, into ~/.cache/dcmdt/plugin/ (or $XDG_CACHE_HOME), and loaded with
-`plugin load`. Without a C++ compiler, or if the build fails, the twin uses the stock style
-and says why in run.json (`wall_drag`): the same numbers, slower. DCMDT_COMPILED_DRAG=0 asks
-for the stock style (the bit-identity test runs both).
+- `dcmdt/drag` (dcmdt/plugin/pair_dcmdt_drag.cpp), the no-slip wall drag. The stock
+  `dpd/ext/tstat` at zero temperature computes it, plus a random force of amplitude 0 for which
+  it draws four Gaussian numbers per fluid-wall pair (16-24 % of the twin's pair time,
+  docs/engine.md 6). The plugin style evaluates the same expression in the same order and
+  nothing else: its trajectories equal the stock style's bit for bit (tests/test_plugin.py).
+- `dcmdt/rhosum` (dcmdt/plugin/pair_dcmdt_rhosum.cpp), the summation density of `sph/rhosum`
+  on a half neighbour list: each pair visited once instead of twice, and no full list built
+  beside the half list (a step x 0.76-0.85, docs/engine.md 6a). The sums run in another order,
+  so the densities differ from the stock style's in their last bits (within 1e-15 relative,
+  tests/test_plugin.py) and with them every chaotic trajectory: the twin's trajectories, golden
+  files and synthetic data are those of the plugin.
+
+Both are compiled once per LAMMPS build into one library, against the headers the `lammps`
+wheel ships, into ~/.cache/dcmdt/plugin/ (or $XDG_CACHE_HOME), and loaded with `plugin load`.
+Without a C++ compiler, or if the build fails, the twin uses the stock styles and says why in
+run.json (`wall_drag`, `density_summation`): the same physics, slower, and (for the density)
+other last bits. DCMDT_COMPILED_STYLES chooses: unset or empty, both; `none`, the stock
+styles; a comma-separated list of `drag`, `rhosum`, those (the bit-identity test of the drag
+runs `rhosum` against `drag,rhosum`).
 """
 from __future__ import annotations
 
@@ -24,18 +33,17 @@ from pathlib import Path
 
 from . import cache_dir, lammps_env
 
-SOURCE = Path(__file__).resolve().parent / "plugin" / "pair_dcmdt_drag.cpp"
-HEADER = SOURCE.with_name("dcmdt_plugin_record.h")     # included by SOURCE
-SWITCH = "DCMDT_COMPILED_DRAG"      # 1 (default): build and use the plugin; 0: the stock style
-STYLE = "dcmdt/drag"
-# no fused multiply-adds: the stock style's build has none, and the bit-identity needs the
-# same rounding of every product and sum
+PLUGIN_DIR = Path(__file__).resolve().parent / "plugin"
+# the library's entry point (which registers both styles) and the two styles
+SOURCES = tuple(PLUGIN_DIR / n for n in ("dcmdt_plugin.cpp", "pair_dcmdt_drag.cpp",
+                                         "pair_dcmdt_rhosum.cpp"))
+SWITCH = "DCMDT_COMPILED_STYLES"
+DRAG, DENSITY = "dcmdt/drag", "dcmdt/rhosum"
+STOCK = {"drag": "dpd/ext/tstat", "rhosum": "sph/rhosum"}      # the switch's names
+COMPILED = {"drag": DRAG, "rhosum": DENSITY}
+# no fused multiply-adds: the stock styles' build has none, and the drag's bit-identity needs
+# the same rounding of every product and sum
 FLAGS = ("-O2", "-fPIC", "-shared", "-std=c++17", "-ffp-contract=off", "-DLAMMPS_SMALLBIG")
-
-
-def _stock(why: str) -> tuple[None, str]:
-    """No plugin: the stock style, and why (recorded in run.json's `wall_drag`)."""
-    return None, f"dpd/ext/tstat (stock: {why})"
 
 
 def _mpi_include() -> Path | None:
@@ -46,33 +54,43 @@ def _mpi_include() -> Path | None:
 
 
 @functools.lru_cache(maxsize=1)
-def drag_library() -> tuple[Path | None, str]:
-    """(path of the built plugin, or None; what was used and why). A value of the switch
-    other than 0 or 1 is an error (ValueError), not a silent choice of either."""
-    switch = os.environ.get(SWITCH) or "1"        # set but empty: as if unset
-    if switch not in ("0", "1"):
-        raise ValueError(f"environment variable {SWITCH}={switch!r}: allowed are 1 (build and use "
-                         "the compiled drag, the default) and 0 (the stock dpd/ext/tstat)")
-    if switch == "0":
-        return _stock(f"{SWITCH}=0")
+def wanted() -> frozenset[str]:
+    """The compiled styles the switch asks for. A value other than those allowed is an error
+    (ValueError), not a silent choice."""
+    value = (os.environ.get(SWITCH) or "drag,rhosum").strip()
+    if value == "none":
+        return frozenset()
+    names = [n.strip() for n in value.split(",")]
+    if not names or any(n not in COMPILED for n in names):
+        raise ValueError(f"environment variable {SWITCH}={value!r}: allowed are unset or empty "
+                         "(both compiled styles, the default), 'none' (the stock dpd/ext/tstat "
+                         "and sph/rhosum), or a comma-separated list of 'drag' and 'rhosum'")
+    return frozenset(names)
+
+
+@functools.lru_cache(maxsize=1)
+def library() -> tuple[Path | None, str]:
+    """(path of the built plugin, or None; None's reason). Built only if a style is wanted."""
+    if not wanted():
+        return None, f"{SWITCH}=none"
     cxx = cxx_compiler()
     if not cxx:
-        return _stock("no C++ compiler found to build dcmdt/drag")
+        return None, "no C++ compiler found to build the dcmdt plugin"
     lammps_dir = lammps_env.lmp_binary().parent
     include, mpi = lammps_dir / "include" / "lammps", _mpi_include()
     if not (include / "pair.h").exists() or mpi is None:
-        return _stock("the lammps or mpich wheel ships no headers")
+        return None, "the lammps or mpich wheel ships no headers"
     try:
         compiler = subprocess.run([cxx, "--version"], capture_output=True, text=True,
                                   timeout=60).stdout.splitlines()[:1]
     except (OSError, subprocess.SubprocessError) as exc:
-        return _stock(f"the compiler {cxx} does not run: {exc}")
-    key = hashlib.sha256("\n".join([SOURCE.read_text(), HEADER.read_text(),
+        return None, f"the compiler {cxx} does not run: {exc}"
+    key = hashlib.sha256("\n".join([*(f.read_text() for f in SOURCES),
                                     lammps_env.lammps_version(), str(lammps_dir), *compiler,
                                     *FLAGS]).encode()).hexdigest()[:16]
-    lib = cache_dir("plugin") / key / "libdcmdt_drag.so"
+    lib = cache_dir("plugin") / key / "libdcmdt.so"
     if lib.exists():
-        return lib, f"{STYLE} (compiled plugin {lib})"
+        return lib, ""
     # built beside its final name and renamed: two runs starting at once both build, and
     # each finds either no library or a whole one
     try:
@@ -80,19 +98,38 @@ def drag_library() -> tuple[Path | None, str]:
         fd, tmp = tempfile.mkstemp(suffix=".so", dir=lib.parent)
         os.close(fd)
     except OSError as exc:
-        return _stock(f"no place to build dcmdt/drag: {exc}")
-    cmd = compile_command(cxx, SOURCE, Path(tmp))
+        return None, f"no place to build the dcmdt plugin: {exc}"
+    cmd = compile_command(cxx, SOURCES, Path(tmp))
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     except (OSError, subprocess.SubprocessError) as exc:
         Path(tmp).unlink(missing_ok=True)
-        return _stock(f"building dcmdt/drag failed: {exc}")
+        return None, f"building the dcmdt plugin failed: {exc}"
     if proc.returncode != 0:
         Path(tmp).unlink(missing_ok=True)
         last = (proc.stderr.strip().splitlines() or ["no message"])[-1]
-        return _stock(f"building dcmdt/drag failed: {last}")
+        return None, f"building the dcmdt plugin failed: {last}"
     os.replace(tmp, lib)
-    return lib, f"{STYLE} (compiled plugin {lib})"
+    return lib, ""
+
+
+def compiled(name: str) -> bool:
+    """Whether the twin uses the compiled style `name` ('drag' or 'rhosum')."""
+    return name in wanted() and library()[0] is not None
+
+
+def choice() -> dict[str, str]:
+    """Which style computes the drag and the density, and why (run.json's `wall_drag` and
+    `density_summation`)."""
+    lib, why = library()
+    out = {}
+    for key, name in (("wall_drag", "drag"), ("density_summation", "rhosum")):
+        if compiled(name):
+            out[key] = f"{COMPILED[name]} (compiled plugin {lib})"
+        else:
+            reason = why if name in wanted() else f"{SWITCH} leaves it out"
+            out[key] = f"{STOCK[name]} (stock: {reason})"
+    return out
 
 
 def cxx_compiler() -> str | None:
@@ -100,17 +137,17 @@ def cxx_compiler() -> str | None:
     return os.environ.get("CXX") or shutil.which("c++") or shutil.which("g++")
 
 
-def compile_command(cxx: str, source: Path, output: Path) -> list[str]:
-    """The command that builds the LAMMPS plugin `source` into `output` against the lammps
-    wheel's library and headers (also used by benchmarks/engine.py for its prototypes)."""
+def compile_command(cxx: str, sources: tuple[Path, ...], output: Path) -> list[str]:
+    """The command that builds the LAMMPS plugin from `sources` into `output` against the
+    lammps wheel's library and headers."""
     lammps_dir = lammps_env.lmp_binary().parent
     return [cxx, *FLAGS, f"-I{lammps_dir / 'include' / 'lammps'}", f"-I{_mpi_include()}",
-            str(source), "-o", str(output), f"-L{lammps_dir}", "-llammps",
+            *map(str, sources), "-o", str(output), f"-L{lammps_dir}", "-llammps",
             f"-Wl,-rpath,{lammps_dir}"]
 
 
 def load_lines() -> list[str]:
     """The input lines that load the plugin (none when the stock style is used); they go
     before read_data / read_restart and any pair_style."""
-    lib, _ = drag_library()
+    lib, _ = library()
     return [f"plugin load {lib}"] if lib else []

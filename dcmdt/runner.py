@@ -196,7 +196,7 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
              quiet: bool = False) -> dict:
     """Run (or resume) the simulation described by `p` into `out`; returns run.json."""
     prev = check_output_directory(out, cfg, resume)
-    lammps_plugin.drag_library()    # a bad DCMDT_COMPILED_DRAG stops here, before anything is written
+    lammps_plugin.wanted()    # a bad DCMDT_COMPILED_STYLES stops here, before anything is written
     out.mkdir(parents=True, exist_ok=True)
     for sub in ("frames", "ovito", "checkpoints"):
         (out / sub).mkdir(exist_ok=True)
@@ -235,7 +235,7 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
               "profile": p.run.profile, "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
               "resumed_from_step": first_step if first_step else None,
               "viscosity_calibration": viscosity_record,
-              "wall_drag": lammps_plugin.drag_library()[1],   # which drag, and why
+              **lammps_plugin.choice(),    # which drag and density styles, and why
               "effects": p.effects.active() if p.effects is not None else [],
               "wall_seconds_previous": (prev or {}).get("wall_seconds", 0.0)}
     write_json(rd.run_json, status)

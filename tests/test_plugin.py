@@ -1,17 +1,22 @@
-"""The compiled wall drag (dcmdt.lammps_plugin): the plugin style `dcmdt/drag` computes the
+"""The twin's compiled plugin (dcmdt.lammps_plugin). The drag style `dcmdt/drag` computes the
 stock `dpd/ext/tstat`'s zero-temperature force without drawing the noise it would scale by 0,
 so a twin run must be the same to the last bit with either (the known answer here is the stock
-style's own run), and a machine without a compiler must get the stock style and be told why."""
+style's own run). The density style `dcmdt/rhosum` sums sph/rhosum's kernel over a half list:
+its densities must equal the stock style's to rounding (the known answer: the stock style on
+the same configuration). A machine without a compiler must get the stock styles and be told
+why."""
 from __future__ import annotations
 
 import gzip
 import json
 import os
 import re
+import subprocess
 
+import numpy as np
 import pytest
 
-from dcmdt import lammps_plugin
+from dcmdt import lammps_env, lammps_plugin
 from dcmdt.config import load_config, resolve
 from dcmdt.lammps_input import pair_section
 
@@ -20,10 +25,15 @@ from .conftest import run_cli, start_simulation
 
 @pytest.fixture
 def fresh_choice(monkeypatch):
-    """drag_library() decides once per process; each test here decides again."""
-    lammps_plugin.drag_library.cache_clear()
+    """wanted() and library() decide once per process; each test here decides again."""
+    _clear()
     yield monkeypatch
-    lammps_plugin.drag_library.cache_clear()
+    _clear()
+
+
+def _clear():
+    lammps_plugin.wanted.cache_clear()
+    lammps_plugin.library.cache_clear()
 
 
 def _numbers(line: str) -> list[float]:
@@ -32,12 +42,12 @@ def _numbers(line: str) -> list[float]:
 
 def test_plugin_lines_carry_the_stock_coefficients(fresh_choice):
     p = resolve(load_config("test"))
-    fresh_choice.setenv(lammps_plugin.SWITCH, "0")
+    fresh_choice.setenv(lammps_plugin.SWITCH, "none")
     stock = pair_section(p)
     assert lammps_plugin.load_lines() == []
     fresh_choice.delenv(lammps_plugin.SWITCH)
-    lammps_plugin.drag_library.cache_clear()
-    lib, why = lammps_plugin.drag_library()
+    _clear()
+    lib, why = lammps_plugin.library()
     assert lib is not None and lib.exists(), why     # this machine has a C++ compiler
     plugin = pair_section(p)
     assert lammps_plugin.load_lines() == [f"plugin load {lib}"]
@@ -50,13 +60,19 @@ def test_plugin_lines_carry_the_stock_coefficients(fresh_choice):
         # gamma along, across, cutoff (the stock line's weight exponents 0.0 0.0 are not
         # in e-notation: only the plugin has none)
         assert _numbers(s) == _numbers(q) and len(_numbers(q)) == 3
-    others = lambda lines: [l for l in lines if "dpd/ext/tstat" not in l and "dcmdt/drag" not in l]
+    # the density: the same lines with the style's name changed (the pair_style line and one
+    # pair_coeff per fluid-fluid and fluid-wall type pair)
+    s_rho = [l for l in stock if "sph/rhosum" in l]
+    p_rho = [l for l in plugin if "dcmdt/rhosum" in l]
+    assert len(s_rho) == len(p_rho) == 5
+    assert [l.replace("dcmdt/rhosum", "sph/rhosum") for l in p_rho[1:]] == s_rho[1:]
+    others = lambda lines: [l for l in lines if not re.search("tstat|drag|rhosum", l)]
     assert others(stock) == others(plugin)
 
 
 @pytest.mark.parametrize("setting, reason", [
     ("compiler", "the compiler /nonexistent/c++ does not run"),
-    ("cache", "no place to build dcmdt/drag"),
+    ("cache", "no place to build the dcmdt plugin"),
 ])
 def test_without_compiler_or_cache_the_stock_style_is_used_and_why(fresh_choice, tmp_path,
                                                                    setting, reason):
@@ -65,19 +81,23 @@ def test_without_compiler_or_cache_the_stock_style_is_used_and_why(fresh_choice,
     else:                           # the cache root is a file: nothing can be made under it
         (tmp_path / "file").write_text("")
         fresh_choice.setenv("XDG_CACHE_HOME", str(tmp_path / "file"))
-    lib, why = lammps_plugin.drag_library()
-    assert lib is None
-    assert why.startswith("dpd/ext/tstat (stock:") and reason in why, why
+    lib, why = lammps_plugin.library()
+    assert lib is None and reason in why, why
+    chosen = lammps_plugin.choice()
+    assert chosen["wall_drag"] == f"dpd/ext/tstat (stock: {why})"
+    assert chosen["density_summation"] == f"sph/rhosum (stock: {why})"
     p = resolve(load_config("test"))
-    assert " dpd/ext/tstat 0.0 0.0 " in pair_section(p)[0]
+    style = pair_section(p)[0]
+    assert " dpd/ext/tstat 0.0 0.0 " in style and " sph/rhosum 1 " in style, style
 
 
-@pytest.mark.parametrize("value", ["no", "false", "2"])
+@pytest.mark.parametrize("value", ["0", "drag,paddle", "rhosum,"])
 def test_a_bad_switch_stops_the_run_before_anything_is_written(fresh_choice, tmp_path, value):
-    """Only 0 and 1 mean something: any other value would otherwise pick one silently."""
+    """Only `none` and the styles' names mean something: any other value would otherwise pick
+    a set of styles silently."""
     fresh_choice.setenv(lammps_plugin.SWITCH, value)
-    with pytest.raises(ValueError, match=f"{lammps_plugin.SWITCH}={value!r}: allowed are 1 .* and 0"):
-        lammps_plugin.drag_library()
+    with pytest.raises(ValueError, match=f"{lammps_plugin.SWITCH}={value!r}: allowed are unset"):
+        lammps_plugin.wanted()
     out = tmp_path / "run"
     proc = run_cli("simulate", "--profile", "test", "--out", str(out), check=False)
     assert proc.returncode == 2 and f"{lammps_plugin.SWITCH}={value!r}" in proc.stderr, proc.stderr
@@ -86,16 +106,18 @@ def test_a_bad_switch_stops_the_run_before_anything_is_written(fresh_choice, tmp
 
 @pytest.mark.lammps
 def test_compiled_drag_run_is_bit_identical_to_the_stock_style(tmp_path):
-    """Two test-profile runs side by side, one rank each: settling and 0.5 s of fast wave."""
+    """Two test-profile runs side by side, one rank each: settling and 0.5 s of fast wave,
+    both with the compiled density style, one with the compiled drag, one with the stock."""
     args = ("--profile", "test", "--speed", "fast", "--duration", "0.5", "--ranks", "1")
     runs = {"plugin": tmp_path / "plugin", "stock": tmp_path / "stock"}
     procs = [start_simulation(runs["plugin"], *args),
              start_simulation(runs["stock"], *args,
-                              env={**os.environ, lammps_plugin.SWITCH: "0"})]
+                              env={**os.environ, lammps_plugin.SWITCH: "rhosum"})]
     assert [pr.wait() for pr in procs] == [0, 0]
     meta = {k: json.loads((d / "run.json").read_text()) for k, d in runs.items()}
     assert meta["plugin"]["wall_drag"].startswith("dcmdt/drag (compiled plugin")
-    assert meta["stock"]["wall_drag"].startswith("dpd/ext/tstat (stock")
+    assert meta["stock"]["wall_drag"] == f"dpd/ext/tstat (stock: {lammps_plugin.SWITCH} leaves it out)"
+    assert {m["density_summation"].split()[0] for m in meta.values()} == {"dcmdt/rhosum"}
     for name in ("thermo.csv", "wall_displacement.csv"):
         assert (runs["plugin"] / name).read_bytes() == (runs["stock"] / name).read_bytes(), name
     frames = sorted(p.name for p in (runs["stock"] / "frames").glob("*.gz"))
@@ -103,3 +125,48 @@ def test_compiled_drag_run_is_bit_identical_to_the_stock_style(tmp_path):
     for f in frames:
         with gzip.open(runs["plugin"] / "frames" / f) as a, gzip.open(runs["stock"] / "frames" / f) as b:
             assert a.read() == b.read(), f
+
+
+def _one_evaluation(run_dir, name: str, density_style: str, ranks: int) -> np.ndarray:
+    """id, type, rho, force of every atom after one force evaluation on the run's last
+    checkpoint (the run's own input with `density_style` for the density), sorted by id."""
+    ckpt = sorted((run_dir / "checkpoints").glob("ckpt_*.restart"))[-1]
+    setup = (run_dir / "in.lmp").read_text().split("\nrun ", 1)[0]
+    assert "read_data system.data" in setup and " dcmdt/rhosum 1 " in setup
+    setup = setup.replace("read_data system.data", f"read_restart {ckpt}")
+    dump = run_dir / f"{name}.txt"
+    (run_dir / f"{name}.lmp").write_text(
+        setup.replace("dcmdt/rhosum", density_style) + f"\nrun 0\nwrite_dump all custom "
+        f"{dump.name} id type c_rho fx fy fz modify sort id format float %.17g\n")
+    proc = subprocess.run(lammps_env.command(f"{name}.lmp", f"{name}.log", ranks), cwd=run_dir,
+                          env=lammps_env.environment(), capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout[-2000:]
+    return np.loadtxt(dump, skiprows=9)
+
+
+@pytest.mark.lammps
+def test_half_list_density_equals_the_stock_summation_to_rounding(tmp_path):
+    """On a configuration 0.3 s into the fast wave (the wall moving, fluid against it), one
+    force evaluation with each style on 1 and 2 ranks (2: the ghosts' shares go back to their
+    owners by reverse communication). Tolerances: the two sum the same terms in another order,
+    so each density may differ by a few roundings of a sum of ~60 terms (measured: 9e-16
+    relative at quick and paper resolution, benchmarks/engine.py --cases halflist); 1e-13
+    would catch a missed or doubled pair (a share is >= 1e-4 of a density), a ghost's share
+    left out or any reverse-communication error. Forces follow from the densities through
+    the Tait pressure; 1e-9 of the largest force on one rank (measured 2e-14); on two ranks
+    the stock style's own difference from one rank (the decomposition rounds coordinates;
+    1.6e-7 to 3.9e-7 measured) bounds them, so 1e-5 there."""
+    run = tmp_path / "run"
+    run_cli("simulate", "--quiet", "--profile", "test", "--speed", "fast", "--duration", "0.3",
+            "--ranks", "1", "--out", str(run))
+    for ranks, force_tol in ((1, 1e-9), (2, 1e-5)):
+        half = _one_evaluation(run, f"half_{ranks}", "dcmdt/rhosum", ranks)
+        stock = _one_evaluation(run, f"stock_{ranks}", "sph/rhosum", ranks)
+        assert np.array_equal(half[:, :2], stock[:, :2])
+        fluid = stock[:, 1] == 1
+        assert fluid.sum() > 1000
+        rel = np.abs(half[fluid, 2] / stock[fluid, 2] - 1)
+        assert rel.max() < 1e-13, (ranks, rel.max())
+        # the wall's density is its fluid neighbours' share (no self term), never used by a force
+        df = np.abs(half[:, 3:] - stock[:, 3:]).max() / np.abs(stock[:, 3:]).max()
+        assert df < force_tol, (ranks, df)

@@ -11,8 +11,9 @@
    four Gaussian numbers per pair, and it takes pow(w, 0) twice: 16-24 % of the twin's pair
    time (benchmarks/engine.py --cases pairs). Here the arithmetic is written in the order that
    style evaluates it, so that its forces, and with them the trajectories, are the same to the
-   last bit (tests/test_plugin.py compares whole runs byte for byte). Build:
-   dcmdt.plugin.library(); compiled without contraction of multiply-adds for that reason. */
+   last bit (tests/test_plugin.py compares whole runs byte for byte). Built into the twin's
+   plugin (dcmdt_plugin.cpp) by dcmdt.lammps_plugin; compiled without contraction of
+   multiply-adds for that reason. */
 
 #include "atom.h"
 #include "comm.h"
@@ -26,8 +27,6 @@
 
 #include <cmath>
 #include <cstring>
-
-#include "dcmdt_plugin_record.h"
 
 using namespace LAMMPS_NS;
 
@@ -185,16 +184,9 @@ class PairDcmdtDrag : public Pair {
   }
 };
 
-Pair *create_drag(LAMMPS *lmp)
-{
-  return new PairDcmdtDrag(lmp);
-}
-
 }    // namespace
 
-extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
+Pair *dcmdt_create_drag(LAMMPS *lmp)
 {
-  dcmdt_register_pair(static_cast<LAMMPS *>(lmp)->version, lmp, handle, regfunc, "dcmdt/drag",
-                      "dcmdt no-slip wall drag (the dissipative part of dpd/ext/tstat, without noise)",
-                      reinterpret_cast<lammpsplugin_factory1 *>(&create_drag));
+  return new PairDcmdtDrag(lmp);
 }

@@ -1,16 +1,23 @@
-/* Prototype, not used by the twin: the summation density of sph/rhosum (Lucy kernel, 3d) on
-   a HALF neighbour list, measured by `python benchmarks/engine.py --cases halflist`
-   (docs/engine.md 6a). The stock style asks for a full list, so it visits every pair twice
-   and LAMMPS builds that full list beside the half list the other sub-styles share. Here each
-   pair is visited once and both sums are updated; the ghosts' shares are summed onto their
-   owners by reverse communication, then rho is sent forward as by the stock style. The sums
-   run in another order, so densities differ from the stock style's in their last bits.
+/* dcmdt: the summation density of sph/rhosum (3d) on a HALF neighbour list, as a
+   LAMMPS plugin pair style (docs/engine.md 6, 6a).
 
-   pair_style dcmdt/rhosum/half NSTEP
-   pair_coeff I J h */
+   pair_style dcmdt/rhosum NSTEP
+   pair_coeff I J h
+
+   rho_i = m_i W(0, h_ii) + sum_j m_j W(r_ij, h_ij), W(r, h) = 2.1541870227 (1 - r^2/h^2)^4 / h^3
+   (the kernel and the arithmetic of sph/rhosum in 3d), every NSTEP steps. The stock style
+   asks for a full list, so it visits every pair twice, and LAMMPS builds that full list
+   beside the half list the twin's other pair styles share. Here each pair is visited once and both sums are updated;
+   the ghosts' shares are summed onto their owners by reverse communication, then rho is sent
+   forward to the ghosts as by the stock style. The sums run in another order, so densities
+   differ from the stock style's in their last bits (within 1e-15 relative,
+   tests/test_plugin.py), and with them every chaotic trajectory. A type without a pair_coeff
+   I I (the walls) has no self term: its rho is its fluid neighbours' share only (the stock
+   style reads an unset cutoff there; no force of the twin uses a wall's rho). */
 
 #include "atom.h"
 #include "comm.h"
+#include "domain.h"
 #include "error.h"
 #include "force.h"
 #include "memory.h"
@@ -20,20 +27,18 @@
 #include "update.h"
 #include "utils.h"
 
-#include "../../dcmdt/plugin/dcmdt_plugin_record.h"
-
 using namespace LAMMPS_NS;
 
 namespace {
 
-class PairDcmdtRhosumHalf : public Pair {
+class PairDcmdtRhosum : public Pair {
  public:
-  explicit PairDcmdtRhosumHalf(LAMMPS *lmp) : Pair(lmp)
+  explicit PairDcmdtRhosum(LAMMPS *lmp) : Pair(lmp)
   {
     restartinfo = 0; single_enable = 0; writedata = 0;
     comm_forward = 1; comm_reverse = 1;
   }
-  ~PairDcmdtRhosumHalf() override
+  ~PairDcmdtRhosum() override
   {
     if (allocated) {
       memory->destroy(setflag); memory->destroy(cutsq); memory->destroy(cut);
@@ -92,12 +97,12 @@ class PairDcmdtRhosumHalf : public Pair {
   }
   void settings(int narg, char **arg) override
   {
-    if (narg != 1) error->all(FLERR, "pair_style dcmdt/rhosum/half takes one argument: NSTEP");
+    if (narg != 1) error->all(FLERR, "pair_style dcmdt/rhosum takes one argument: NSTEP");
     nstep = utils::inumeric(FLERR, arg[0], false, lmp);
   }
   void coeff(int narg, char **arg) override
   {
-    if (narg != 3) error->all(FLERR, "pair_coeff I J h for dcmdt/rhosum/half");
+    if (narg != 3) error->all(FLERR, "pair_coeff I J h for dcmdt/rhosum");
     if (!allocated) allocate();
     int ilo, ihi, jlo, jhi;
     utils::bounds(FLERR, arg[0], 1, atom->ntypes, ilo, ihi, error);
@@ -106,10 +111,14 @@ class PairDcmdtRhosumHalf : public Pair {
     for (int i = ilo; i <= ihi; i++)
       for (int j = (jlo > i ? jlo : i); j <= jhi; j++) { cut[i][j] = c; setflag[i][j] = 1; }
   }
-  void init_style() override { neighbor->add_request(this); }
+  void init_style() override
+  {
+    if (domain->dimension != 3) error->all(FLERR, "pair dcmdt/rhosum is written for 3d only");
+    neighbor->add_request(this);    // the default request: a half list
+  }
   double init_one(int i, int j) override
   {
-    if (setflag[i][j] == 0) error->all(FLERR, "pair_coeff for dcmdt/rhosum/half not set");
+    if (setflag[i][j] == 0) error->all(FLERR, "pair_coeff for dcmdt/rhosum not set");
     cut[j][i] = cut[i][j];
     const double h = cut[i][j];
     ih[i][j] = ih[j][i] = 1.0 / h;
@@ -158,16 +167,9 @@ class PairDcmdtRhosumHalf : public Pair {
   }
 };
 
-Pair *create_rhosum_half(LAMMPS *lmp)
-{
-  return new PairDcmdtRhosumHalf(lmp);
-}
-
 }    // namespace
 
-extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
+Pair *dcmdt_create_rhosum(LAMMPS *lmp)
 {
-  dcmdt_register_pair(static_cast<LAMMPS *>(lmp)->version, lmp, handle, regfunc, "dcmdt/rhosum/half",
-                      "sph/rhosum on a half neighbour list (a dcmdt benchmark prototype)",
-                      reinterpret_cast<lammpsplugin_factory1 *>(&create_rhosum_half));
+  return new PairDcmdtRhosum(lmp);
 }

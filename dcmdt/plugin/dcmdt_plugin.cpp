@@ -1,0 +1,62 @@
+/* dcmdt: the twin's LAMMPS plugin, one library with its two pair styles (dcmdt.lammps_plugin
+   builds it from this file, pair_dcmdt_drag.cpp and pair_dcmdt_rhosum.cpp; `plugin load`
+   registers both):
+     dcmdt/drag    the no-slip wall drag, the stock dpd/ext/tstat's zero-temperature force
+                   to the last bit, without its noise (pair_dcmdt_drag.cpp);
+     dcmdt/rhosum  the summation density of sph/rhosum on a half neighbour list
+                   (pair_dcmdt_rhosum.cpp). */
+
+#include "lammps.h"
+
+// The plugin record LAMMPS' PLUGIN package reads (the struct of its lammpsplugin.h, which the
+// lammps wheel does not ship), and the registration of one pair style with it.
+extern "C" {
+typedef void *(lammpsplugin_factory1)(void *);
+typedef void *(lammpsplugin_factory2)(void *, int, char **);
+typedef struct {
+  const char *version;
+  const char *style;
+  const char *name;
+  const char *info;
+  const char *author;
+  union {
+    lammpsplugin_factory1 *v1;
+    lammpsplugin_factory2 *v2;
+  } creator;
+  void *handle;
+} lammpsplugin_t;
+typedef void (*lammpsplugin_regfunc)(lammpsplugin_t *, void *);
+}
+
+// `version` is the loading LAMMPS' own (the loader compares the two); `create` makes the style
+static void dcmdt_register_pair(const char *version, void *lmp, void *handle, void *regfunc,
+                                const char *name, const char *info, lammpsplugin_factory1 *create)
+{
+  lammpsplugin_t plugin;
+  plugin.version = version;
+  plugin.style = "pair";
+  plugin.name = name;
+  plugin.info = info;
+  plugin.author = "dcmdt developers";
+  plugin.creator.v1 = create;
+  plugin.handle = handle;
+  reinterpret_cast<lammpsplugin_regfunc>(regfunc)(&plugin, lmp);
+}
+
+namespace LAMMPS_NS {
+class Pair;
+}
+
+LAMMPS_NS::Pair *dcmdt_create_drag(LAMMPS_NS::LAMMPS *lmp);
+LAMMPS_NS::Pair *dcmdt_create_rhosum(LAMMPS_NS::LAMMPS *lmp);
+
+extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
+{
+  const char *version = static_cast<LAMMPS_NS::LAMMPS *>(lmp)->version;
+  dcmdt_register_pair(version, lmp, handle, regfunc, "dcmdt/drag",
+                      "dcmdt no-slip wall drag (the dissipative part of dpd/ext/tstat, without noise)",
+                      reinterpret_cast<lammpsplugin_factory1 *>(&dcmdt_create_drag));
+  dcmdt_register_pair(version, lmp, handle, regfunc, "dcmdt/rhosum",
+                      "dcmdt summation density (sph/rhosum's, on a half neighbour list)",
+                      reinterpret_cast<lammpsplugin_factory1 *>(&dcmdt_create_rhosum));
+}
