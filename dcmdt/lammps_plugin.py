@@ -39,7 +39,7 @@ SOURCES = tuple(PLUGIN_DIR / n for n in ("dcmdt_plugin.cpp", "pair_dcmdt_drag.cp
                                          "pair_dcmdt_rhosum.cpp"))
 SWITCH = "DCMDT_COMPILED_STYLES"
 DRAG, DENSITY = "dcmdt/drag", "dcmdt/rhosum"
-STOCK = {"drag": "dpd/ext/tstat", "rhosum": "sph/rhosum"}      # the switch's names
+STOCK = {"drag": "dpd/ext/tstat", "rhosum": "sph/rhosum"}      # by the switch's names
 COMPILED = {"drag": DRAG, "rhosum": DENSITY}
 # no fused multiply-adds: the stock styles' build has none, and the drag's bit-identity needs
 # the same rounding of every product and sum
