@@ -167,6 +167,6 @@ def test_half_list_density_equals_the_stock_summation_to_rounding(tmp_path):
         assert fluid.sum() > 1000
         rel = np.abs(half[fluid, 2] / stock[fluid, 2] - 1)
         assert rel.max() < 1e-13, (ranks, rel.max())
-        # the wall's density is its fluid neighbours' share (no self term), never used by a force
+        # (the walls are outside compute rho's group, 0 in both dumps: their rho enters no force)
         df = np.abs(half[:, 3:] - stock[:, 3:]).max() / np.abs(stock[:, 3:]).max()
         assert df < force_tol, (ranks, df)

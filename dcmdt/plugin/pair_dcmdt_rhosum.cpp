@@ -12,8 +12,8 @@
    forward to the ghosts as by the stock style. The sums run in another order, so densities
    differ from the stock style's in their last bits (within 1e-15 relative,
    tests/test_plugin.py), and with them every chaotic trajectory. A type without a pair_coeff
-   I I (the walls) has no self term: its rho is its fluid neighbours' share only (the stock
-   style reads an unset cutoff there; no force of the twin uses a wall's rho). */
+   I I (the walls) has no self term: its rho is its fluid neighbours' share only (no force of
+   the twin uses a wall's rho, and the twin reports the fluid's only). */
 
 #include "atom.h"
 #include "comm.h"
