@@ -234,13 +234,6 @@ def _pair_variants(setup: str, h_m: float) -> dict[str, str]:
     return variants
 
 
-def _restart_setup(run_dir: Path) -> str:
-    """The run's generated input up to its first `run`, started from its last checkpoint."""
-    ckpt = sorted((run_dir / "checkpoints").glob("ckpt_*.restart"))[-1]
-    script = (run_dir / "in.lmp").read_text()
-    return _replace(script.split("\nrun ", 1)[0], "read_data system.data", f"read_restart {ckpt}")
-
-
 def _frozen(setup: str) -> str:
     """`setup` without its integrators: every step visits the same pairs, no list is rebuilt."""
     return re.sub(r"^fix integrate_\w+ .*$", "", setup, flags=re.M)
@@ -277,6 +270,7 @@ def pairs_cost(args) -> None:
     one rank): each sub-style's share as the difference of two variants on one frozen
     configuration. The parts overlap in one place: the wall particles' share of the density
     summation is in both `density_summation` and `wall_coupling`."""
+    from dcmdt import verification
     steps = {"quick": 1000, "paper": 300}      # ≈ 5 s of pair time per variant and repeat
     out = {"benchmark": "engine_pairs", "repeat": args.repeat, "frozen_steps": steps,
            "profiles": {}}
@@ -286,7 +280,7 @@ def pairs_cost(args) -> None:
             if run["status"] != "complete":
                 raise SystemExit(f"pairs benchmark: the {profile} set-up run failed: {run}")
             run_dir = Path(run["run_dir"])
-            setup = _frozen(_restart_setup(run_dir))
+            setup = _frozen(verification.checkpoint_input(run_dir))
             numerics = json.loads((run_dir / "run.json").read_text())["parameters"]["numerics"]
             variants = _pair_variants(setup, numerics["h_m"])
             t = {name: [] for name in variants}       # pair ms per step, one per repeat
@@ -331,16 +325,8 @@ def _step_ms(script: str, workdir: Path, name: str, steps: int, ranks: int) -> d
     return {"step": 1e3 * loop / steps, "neigh": _section_ms(text, "Neigh", steps)}
 
 
-def _densities_and_forces(script: str, workdir: Path, name: str, ranks: int) -> np.ndarray:
-    """id, type, rho (fluid), force of every atom after one force evaluation, by atom id."""
-    dump = workdir / f"halflist_{name}.txt"
-    _lammps_log(script + f"\nrun 0\nwrite_dump all custom {dump.name} id type c_rho fx fy fz "
-                "modify sort id format float %.17g\n", workdir, f"halflist_{name}", ranks)
-    return np.loadtxt(dump, skiprows=9)
-
-
 def _force_difference(a: np.ndarray, b: np.ndarray) -> float:
-    """Largest force difference of two `_densities_and_forces` tables / the largest force."""
+    """Largest force difference of two `one_force_evaluation` tables / the largest force."""
     return float(np.abs(b[:, 3:] - a[:, 3:]).max() / np.abs(a[:, 3:]).max())
 
 
@@ -350,7 +336,7 @@ def halflist_cost(args) -> None:
     densities and forces are from the stock style's (1 and 2 ranks), then the cost, medians of
     `--repeat` interleaved repeats: pair time on the frozen configuration (one rank) and the
     whole integrated step with its neighbour builds (one rank; two ranks at quick)."""
-    from dcmdt import lammps_plugin
+    from dcmdt import lammps_plugin, verification
     steps = {"quick": 2000, "paper": 300}
     out = {"benchmark": "engine_halflist", "repeat": args.repeat, "steps": steps, "profiles": {}}
     if not lammps_plugin.compiled("rhosum"):
@@ -364,12 +350,13 @@ def halflist_cost(args) -> None:
             if run["status"] != "complete":
                 raise SystemExit(f"halflist benchmark: the {profile} set-up run failed: {run}")
             run_dir = Path(run["run_dir"])
-            half = _restart_setup(run_dir)
+            half = verification.checkpoint_input(run_dir)
             stock = _replace(half, "dcmdt/rhosum", "sph/rhosum")
             agree, stock_runs = {}, {}
             for ranks in (1, 2):
-                a = stock_runs[ranks] = _densities_and_forces(stock, run_dir, f"stock_{ranks}", ranks)
-                b = _densities_and_forces(half, run_dir, f"half_{ranks}", ranks)
+                a = stock_runs[ranks] = verification.one_force_evaluation(
+                    stock, run_dir, f"stock_{ranks}", ranks)
+                b = verification.one_force_evaluation(half, run_dir, f"half_{ranks}", ranks)
                 fluid = a[:, 1] == 1
                 agree[f"{ranks}_ranks"] = {
                     "rho_max_relative_difference": float(np.max(np.abs(b[fluid, 2] / a[fluid, 2] - 1))),

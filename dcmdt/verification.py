@@ -272,3 +272,29 @@ def pipe_params(fluid: str, spacing_m: float = 0.002, overrides: dict | None = N
     from .config import merge_overrides
     p = resolve(load_config("quick", merge_overrides(base, overrides or {})))
     return calibrate(p)
+
+
+def checkpoint_input(run_dir: Path) -> str:
+    """A twin run's generated input up to its first `run`, started from its last checkpoint:
+    the set-up of a diagnostic evaluation on that configuration (benchmarks/engine.py,
+    tests/test_plugin.py)."""
+    ckpt = sorted((run_dir / "checkpoints").glob("ckpt_*.restart"))[-1]
+    setup = (run_dir / "in.lmp").read_text().split("\nrun ", 1)[0]
+    if "read_data system.data" not in setup:
+        raise ValueError(f"{run_dir / 'in.lmp'}: no 'read_data system.data' to start from "
+                         "the checkpoint instead")
+    return setup.replace("read_data system.data", f"read_restart {ckpt}")
+
+
+def one_force_evaluation(setup: str, workdir: Path, name: str, ranks: int) -> np.ndarray:
+    """id, type, rho (fluid; 0 elsewhere), force of every atom after one force evaluation of
+    the input `setup` (as `name`.lmp in `workdir`) on `ranks`, sorted by atom id."""
+    dump = workdir / f"{name}.txt"
+    (workdir / f"{name}.lmp").write_text(
+        setup + f"\nrun 0\nwrite_dump all custom {dump.name} id type c_rho fx fy fz "
+        "modify sort id format float %.17g\n")
+    proc = subprocess.run(lammps_env.command(f"{name}.lmp", f"{name}.log", ranks), cwd=workdir,
+                          env=lammps_env.environment(), capture_output=True, text=True)
+    if proc.returncode or not dump.exists():
+        raise RuntimeError(f"the force evaluation {name} failed: {proc.stdout[-2000:]}")
+    return np.loadtxt(dump, skiprows=9)

@@ -11,14 +11,14 @@ import gzip
 import json
 import os
 import re
-import subprocess
 
 import numpy as np
 import pytest
 
-from dcmdt import lammps_env, lammps_plugin
+from dcmdt import lammps_plugin
 from dcmdt.config import load_config, resolve
 from dcmdt.lammps_input import pair_section
+from dcmdt.verification import checkpoint_input, one_force_evaluation
 
 from .conftest import run_cli, start_simulation
 
@@ -127,23 +127,6 @@ def test_compiled_drag_run_is_bit_identical_to_the_stock_style(tmp_path):
             assert a.read() == b.read(), f
 
 
-def _one_evaluation(run_dir, name: str, density_style: str, ranks: int) -> np.ndarray:
-    """id, type, rho, force of every atom after one force evaluation on the run's last
-    checkpoint (the run's own input with `density_style` for the density), sorted by id."""
-    ckpt = sorted((run_dir / "checkpoints").glob("ckpt_*.restart"))[-1]
-    setup = (run_dir / "in.lmp").read_text().split("\nrun ", 1)[0]
-    assert "read_data system.data" in setup and " dcmdt/rhosum 1 " in setup
-    setup = setup.replace("read_data system.data", f"read_restart {ckpt}")
-    dump = run_dir / f"{name}.txt"
-    (run_dir / f"{name}.lmp").write_text(
-        setup.replace("dcmdt/rhosum", density_style) + f"\nrun 0\nwrite_dump all custom "
-        f"{dump.name} id type c_rho fx fy fz modify sort id format float %.17g\n")
-    proc = subprocess.run(lammps_env.command(f"{name}.lmp", f"{name}.log", ranks), cwd=run_dir,
-                          env=lammps_env.environment(), capture_output=True, text=True)
-    assert proc.returncode == 0, proc.stdout[-2000:]
-    return np.loadtxt(dump, skiprows=9)
-
-
 @pytest.mark.lammps
 def test_half_list_density_equals_the_stock_summation_to_rounding(tmp_path):
     """On a configuration 0.3 s into the fast wave (the wall moving, fluid against it), one
@@ -159,9 +142,12 @@ def test_half_list_density_equals_the_stock_summation_to_rounding(tmp_path):
     run = tmp_path / "run"
     run_cli("simulate", "--quiet", "--profile", "test", "--speed", "fast", "--duration", "0.3",
             "--ranks", "1", "--out", str(run))
+    setup = checkpoint_input(run)
+    assert " dcmdt/rhosum 1 " in setup
     for ranks, force_tol in ((1, 1e-9), (2, 1e-5)):
-        half = _one_evaluation(run, f"half_{ranks}", "dcmdt/rhosum", ranks)
-        stock = _one_evaluation(run, f"stock_{ranks}", "sph/rhosum", ranks)
+        half = one_force_evaluation(setup, run, f"half_{ranks}", ranks)
+        stock = one_force_evaluation(setup.replace("dcmdt/rhosum", "sph/rhosum"), run,
+                                     f"stock_{ranks}", ranks)
         assert np.array_equal(half[:, :2], stock[:, :2])
         fluid = stock[:, 1] == 1
         assert fluid.sum() > 1000
