@@ -19,6 +19,39 @@ from .config import SimulationParams
 from .trajectory import read_dump
 
 
+def kolmogorov_input(p: SimulationParams, cells: int, amplitude_m_s: float,
+                     spin_up_decay_times: float, average_decay_times: float,
+                     compression: float) -> tuple[list[str], dict]:
+    """The LAMMPS input of kolmogorov_viscosity's flow for `p` (its Newtonian scheme), and
+    the flow's figures (spacing, wavelength, wavenumber, viscosity, force, spin-up steps)."""
+    s = p.numerics.fluid_spacing_m
+    L = cells * s
+    k = 2 * math.pi / L
+    nu = p.fluid.kinematic_viscosity_m2_s
+    force = amplitude_m_s * nu * k * k          # per unit mass
+    t_visc = 1.0 / (nu * k * k)
+    spin = int(math.ceil(spin_up_decay_times * t_visc / p.numerics.dt_s))
+    avg = int(math.ceil(average_decay_times * t_visc / p.numerics.dt_s))
+    every = max(1, avg // 200)
+    mass = p.fluid.rho0_kg_m3 * (1.0 + compression) * s ** 3
+    lines = ["units si", "atom_style sph", "boundary p p p", f"lattice sc {s:.8g}",
+             f"region box block 0 {cells} 0 {cells} 0 {cells}", "create_box 4 box",
+             "create_atoms 1 box", f"mass * {mass:.8g}",
+             f"set group all sph/rho {p.fluid.rho0_kg_m3}", "comm_modify vel yes"]
+    lines += lammps_plugin.load_lines() + lammps_input.pair_section(p)
+    lines += [lammps_input.neighbor_line(p.numerics),
+              f"variable k equal {k:.10g}",
+              f"variable fx atom mass*{force:.10g}*sin(v_k*z)",
+              "fix drive all addforce v_fx 0.0 0.0",
+              f"timestep {p.numerics.dt_s:.10g}", "fix integrate all sph",
+              "variable proj atom 2.0*vx*sin(v_k*z)", "compute amp all reduce ave v_proj",
+              "compute rho all sph/rho/atom", "compute rhoavg all reduce ave c_rho",
+              "thermo_style custom step c_amp c_rhoavg", f"thermo {every}",
+              f"run {spin}", f"run {avg}"]
+    return lines, {"spacing_m": s, "L_m": L, "k": k, "nu": nu, "force": force,
+                   "spin_steps": spin}
+
+
 def kolmogorov_viscosity(p: SimulationParams, cells: int = 12, amplitude_m_s: float = 0.01,
                          spin_up_decay_times: float = 3.0, average_decay_times: float = 6.0,
                          compression: float = 0.0, workdir: Path | None = None,
@@ -42,31 +75,10 @@ def kolmogorov_viscosity(p: SimulationParams, cells: int = 12, amplitude_m_s: fl
     """
     import dataclasses
     p = dataclasses.replace(p, effects=None)    # the Newtonian scheme (rheology classes off)
-    s = p.numerics.fluid_spacing_m
-    L = cells * s
-    k = 2 * math.pi / L
-    nu = p.fluid.kinematic_viscosity_m2_s
-    force = amplitude_m_s * nu * k * k          # per unit mass
-    t_visc = 1.0 / (nu * k * k)
-    spin = int(math.ceil(spin_up_decay_times * t_visc / p.numerics.dt_s))
-    avg = int(math.ceil(average_decay_times * t_visc / p.numerics.dt_s))
-    every = max(1, avg // 200)
+    lines, flow = kolmogorov_input(p, cells, amplitude_m_s, spin_up_decay_times,
+                                   average_decay_times, compression)
+    L, k, nu, force, spin = (flow[n] for n in ("L_m", "k", "nu", "force", "spin_steps"))
     tait_b = p.numerics.c0_m_s ** 2 * p.fluid.rho0_kg_m3 / 7.0
-    mass = p.fluid.rho0_kg_m3 * (1.0 + compression) * s ** 3
-    lines = ["units si", "atom_style sph", "boundary p p p", f"lattice sc {s:.8g}",
-             f"region box block 0 {cells} 0 {cells} 0 {cells}", "create_box 4 box",
-             "create_atoms 1 box", f"mass * {mass:.8g}",
-             f"set group all sph/rho {p.fluid.rho0_kg_m3}", "comm_modify vel yes"]
-    lines += lammps_plugin.load_lines() + lammps_input.pair_section(p)
-    lines += [lammps_input.neighbor_line(p.numerics),
-              f"variable k equal {k:.10g}",
-              f"variable fx atom mass*{force:.10g}*sin(v_k*z)",
-              "fix drive all addforce v_fx 0.0 0.0",
-              f"timestep {p.numerics.dt_s:.10g}", "fix integrate all sph",
-              "variable proj atom 2.0*vx*sin(v_k*z)", "compute amp all reduce ave v_proj",
-              "compute rho all sph/rho/atom", "compute rhoavg all reduce ave c_rho",
-              "thermo_style custom step c_amp c_rhoavg", f"thermo {every}",
-              f"run {spin}", f"run {avg}"]
     with tempfile.TemporaryDirectory(dir=workdir) as tmp:
         (Path(tmp) / "in.shear").write_text("\n".join(lines) + "\n")
         out = subprocess.run(lammps_env.command("in.shear", "none", ranks), cwd=tmp,

@@ -1,0 +1,53 @@
+"""The Morris calibration's cache key (dcmdt.calibration) without the simulator: the numerics it
+leaves out must be ones the calibration flow does not read, and what the flow reads must be in
+it. The independent check is the flow's own LAMMPS input, written for both parameter sets."""
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from dcmdt import calibration, lammps_plugin
+from dcmdt.config import load_config, resolve
+from dcmdt.verification import kolmogorov_input
+
+# a changed value for each numerics field the key leaves out (not the coefficient itself)
+CHANGED = {"settle_s": 0.3, "settle_damping_per_s": 7.0, "density_bound": 0.5,
+           "drive_refresh_steps": 3, "hydrostatic_initial_density": True}
+
+
+@pytest.fixture
+def stock_styles(monkeypatch):
+    """The input's pair styles without building the plugin (the choice is the same for both
+    parameter sets compared, so it does not matter which)."""
+    monkeypatch.setenv(lammps_plugin.SWITCH, "none")
+    lammps_plugin.wanted.cache_clear()
+    lammps_plugin.library.cache_clear()
+    yield
+    lammps_plugin.wanted.cache_clear()
+    lammps_plugin.library.cache_clear()
+
+
+def _flow(p):
+    return kolmogorov_input(dataclasses.replace(p, effects=None), 12, 0.01, 3.0, 6.0, 0.0)
+
+
+def test_every_field_the_key_leaves_out_is_unread_by_the_flow(stock_styles):
+    assert set(CHANGED) | {"morris_viscosity_pa_s", "morris_from_config",
+                           "morris_effective_pa_s"} == set(calibration.NOT_IN_THE_FLOW)
+    p = resolve(load_config("paper", {"run": {"numerics": "consistent"}}))
+    for name, value in CHANGED.items():
+        assert getattr(p.numerics, name) != value
+        q = dataclasses.replace(p, numerics=dataclasses.replace(p.numerics, **{name: value}))
+        assert _flow(q) == _flow(p), name
+        assert calibration._key(q) == calibration._key(p), name
+
+
+def test_what_the_flow_reads_changes_the_key(stock_styles):
+    p = resolve(load_config("paper", {"run": {"numerics": "consistent"}}))
+    for name, value in {"c0_m_s": 2 * p.numerics.c0_m_s, "h_m": 1.1 * p.numerics.h_m,
+                        "dt_s": 0.5 * p.numerics.dt_s,
+                        "neighbor_skin_m": 2 * p.numerics.neighbor_skin_m}.items():
+        q = dataclasses.replace(p, numerics=dataclasses.replace(p.numerics, **{name: value}))
+        assert _flow(q) != _flow(p), name
+        assert calibration._key(q) != calibration._key(p), name
