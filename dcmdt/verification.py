@@ -19,11 +19,14 @@ from .config import SimulationParams
 from .trajectory import read_dump
 
 
-def kolmogorov_input(p: SimulationParams, cells: int, amplitude_m_s: float,
-                     spin_up_decay_times: float, average_decay_times: float,
-                     compression: float) -> tuple[list[str], dict]:
-    """The LAMMPS input of kolmogorov_viscosity's flow for `p` (its Newtonian scheme), and
-    the flow's figures (spacing, wavelength, wavenumber, viscosity, force, spin-up steps)."""
+def kolmogorov_input(p: SimulationParams, cells: int = 12, amplitude_m_s: float = 0.01,
+                     spin_up_decay_times: float = 3.0, average_decay_times: float = 6.0,
+                     compression: float = 0.0) -> tuple[list[str], dict]:
+    """The LAMMPS input of kolmogorov_viscosity's flow for `p`, with its Newtonian scheme (the
+    rheology classes off), and the flow's figures (spacing, wavelength, wavenumber, viscosity,
+    force, spin-up steps)."""
+    import dataclasses
+    p = dataclasses.replace(p, effects=None)
     s = p.numerics.fluid_spacing_m
     L = cells * s
     k = 2 * math.pi / L
@@ -73,8 +76,6 @@ def kolmogorov_viscosity(p: SimulationParams, cells: int = 12, amplitude_m_s: fl
     estimate scattered by +-6 % between runs that differ only in round-off (HIVIS 89 vs
     94 mPa s); over 6 it is within 1 % of the longer average.
     """
-    import dataclasses
-    p = dataclasses.replace(p, effects=None)    # the Newtonian scheme (rheology classes off)
     lines, flow = kolmogorov_input(p, cells, amplitude_m_s, spin_up_decay_times,
                                    average_decay_times, compression)
     L, k, nu, force, spin = (flow[n] for n in ("L_m", "k", "nu", "force", "spin_steps"))

@@ -28,10 +28,6 @@ def stock_styles(monkeypatch):
     lammps_plugin.library.cache_clear()
 
 
-def _flow(p):
-    return kolmogorov_input(dataclasses.replace(p, effects=None), 12, 0.01, 3.0, 6.0, 0.0)
-
-
 def test_every_field_the_key_leaves_out_is_unread_by_the_flow(stock_styles):
     assert set(CHANGED) | {"morris_viscosity_pa_s", "morris_from_config",
                            "morris_effective_pa_s"} == set(calibration.NOT_IN_THE_FLOW)
@@ -39,7 +35,7 @@ def test_every_field_the_key_leaves_out_is_unread_by_the_flow(stock_styles):
     for name, value in CHANGED.items():
         assert getattr(p.numerics, name) != value
         q = dataclasses.replace(p, numerics=dataclasses.replace(p.numerics, **{name: value}))
-        assert _flow(q) == _flow(p), name
+        assert kolmogorov_input(q) == kolmogorov_input(p), name
         assert calibration._key(q) == calibration._key(p), name
 
 
@@ -49,5 +45,5 @@ def test_what_the_flow_reads_changes_the_key(stock_styles):
                         "dt_s": 0.5 * p.numerics.dt_s,
                         "neighbor_skin_m": 2 * p.numerics.neighbor_skin_m}.items():
         q = dataclasses.replace(p, numerics=dataclasses.replace(p.numerics, **{name: value}))
-        assert _flow(q) != _flow(p), name
+        assert kolmogorov_input(q) != kolmogorov_input(p), name
         assert calibration._key(q) != calibration._key(p), name
