@@ -22,18 +22,18 @@ TOLERANCE = 0.05      # aim well inside the 10 % acceptance band
 CANDIDATE_FACTORS = (1.0, 0.7, 0.5, 0.35)
 
 
-# numerics the Kolmogorov flow does not read (the DCM's settling, its health bound, its drive
-# refresh, its start density): left out of the cache key, so that changing one of them, as
-# benchmarks/engine.py does with the settling, does not calibrate again (3 minutes at paper
-# resolution); the coefficient itself and what it gives are the result, not the key
-NOT_IN_THE_FLOW = ("morris_viscosity_pa_s", "morris_from_config", "morris_effective_pa_s",
+# numerics left out of the cache key: the coefficient and what it gives (the result, not the
+# key), and those the Kolmogorov flow does not read (the DCM's settling, its health bound, its
+# drive refresh, its start density), so that changing one of them, as benchmarks/engine.py
+# does with the settling, does not calibrate again (3 minutes at paper resolution)
+NOT_IN_THE_KEY = ("morris_viscosity_pa_s", "morris_from_config", "morris_effective_pa_s",
                    "settle_s", "settle_damping_per_s", "density_bound", "drive_refresh_steps",
                    "hydrostatic_initial_density")
 
 
 def _key(p: SimulationParams) -> str:
     n = dataclasses.asdict(p.numerics)
-    for name in NOT_IN_THE_FLOW:
+    for name in NOT_IN_THE_KEY:
         n.pop(name)
     blob = json.dumps({"flow": "kolmogorov-v3", "numerics": n, "rho0": p.fluid.rho0_kg_m3,
                        "eta": p.fluid.viscosity_pa_s}, sort_keys=True)

@@ -30,7 +30,7 @@ def stock_styles(monkeypatch):
 
 def test_every_field_the_key_leaves_out_is_unread_by_the_flow(stock_styles):
     assert set(CHANGED) | {"morris_viscosity_pa_s", "morris_from_config",
-                           "morris_effective_pa_s"} == set(calibration.NOT_IN_THE_FLOW)
+                           "morris_effective_pa_s"} == set(calibration.NOT_IN_THE_KEY)
     p = resolve(load_config("paper", {"run": {"numerics": "consistent"}}))
     for name, value in CHANGED.items():
         assert getattr(p.numerics, name) != value
