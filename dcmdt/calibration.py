@@ -27,8 +27,8 @@ CANDIDATE_FACTORS = (1.0, 0.7, 0.5, 0.35)
 # drive refresh, its start density), so that changing one of them, as benchmarks/engine.py
 # does with the settling, does not calibrate again (3 minutes at paper resolution)
 NOT_IN_THE_KEY = ("morris_viscosity_pa_s", "morris_from_config", "morris_effective_pa_s",
-                   "settle_s", "settle_damping_per_s", "density_bound", "drive_refresh_steps",
-                   "hydrostatic_initial_density")
+                  "settle_s", "settle_damping_per_s", "density_bound", "drive_refresh_steps",
+                  "hydrostatic_initial_density")
 
 
 def _key(p: SimulationParams) -> str:

@@ -32,6 +32,21 @@ def start_simulation(out: Path, *args: str, env: dict | None = None) -> subproce
                              "--out", str(out)], cwd=ROOT, stdout=subprocess.DEVNULL, env=env)
 
 
+def clear_plugin_choice() -> None:
+    """Forget dcmdt.lammps_plugin's choice, which wanted() and library() make once per process."""
+    from dcmdt import lammps_plugin
+    lammps_plugin.wanted.cache_clear()
+    lammps_plugin.library.cache_clear()
+
+
+@pytest.fixture
+def fresh_choice(monkeypatch):
+    """The plugin choice made again under this test's environment, and forgotten after it."""
+    clear_plugin_choice()
+    yield monkeypatch
+    clear_plugin_choice()
+
+
 @pytest.fixture(scope="session")
 def runs_dir(tmp_path_factory) -> Path:
     return tmp_path_factory.mktemp("runs")

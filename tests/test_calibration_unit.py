@@ -17,15 +17,10 @@ CHANGED = {"settle_s": 0.3, "settle_damping_per_s": 7.0, "density_bound": 0.5,
 
 
 @pytest.fixture
-def stock_styles(monkeypatch):
+def stock_styles(fresh_choice):
     """The input's pair styles without building the plugin (the choice is the same for both
     parameter sets compared, so it does not matter which)."""
-    monkeypatch.setenv(lammps_plugin.SWITCH, "none")
-    lammps_plugin.wanted.cache_clear()
-    lammps_plugin.library.cache_clear()
-    yield
-    lammps_plugin.wanted.cache_clear()
-    lammps_plugin.library.cache_clear()
+    fresh_choice.setenv(lammps_plugin.SWITCH, "none")
 
 
 def test_every_field_the_key_leaves_out_is_unread_by_the_flow(stock_styles):

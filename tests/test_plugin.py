@@ -20,20 +20,7 @@ from dcmdt.config import load_config, resolve
 from dcmdt.lammps_input import pair_section
 from dcmdt.verification import checkpoint_input, one_force_evaluation
 
-from .conftest import run_cli, start_simulation
-
-
-@pytest.fixture
-def fresh_choice(monkeypatch):
-    """wanted() and library() decide once per process; each test here decides again."""
-    _clear()
-    yield monkeypatch
-    _clear()
-
-
-def _clear():
-    lammps_plugin.wanted.cache_clear()
-    lammps_plugin.library.cache_clear()
+from .conftest import clear_plugin_choice, run_cli, start_simulation
 
 
 def _numbers(line: str) -> list[float]:
@@ -46,7 +33,7 @@ def test_plugin_lines_carry_the_stock_coefficients(fresh_choice):
     stock = pair_section(p)
     assert lammps_plugin.load_lines() == []
     fresh_choice.delenv(lammps_plugin.SWITCH)
-    _clear()
+    clear_plugin_choice()
     lib, why = lammps_plugin.library()
     assert lib is not None and lib.exists(), why     # this machine has a C++ compiler
     plugin = pair_section(p)
