@@ -3,6 +3,7 @@ the steady Kolmogorov flow, ignoring the cache. Prints JSON; paste the coefficie
 config/profiles/<profile>.yaml (numerics.consistent.morris_viscosity_pa_s).
 
     python benchmarks/calibrate_viscosity.py --profile quick      # ~5 min on 2 cores
+    python benchmarks/calibrate_viscosity.py --profile quick --kernel wendland
 """
 from __future__ import annotations
 
@@ -19,9 +20,10 @@ from dcmdt.calibration import calibrate  # noqa: E402
 from dcmdt.config import load_config, resolve  # noqa: E402
 
 
-def one(profile: str, fluid: str) -> dict:
+def one(profile: str, fluid: str, kernel: str) -> dict:
     cfg = load_config(profile, {"run": {"fluid": fluid, "numerics": "consistent"},
-                                "numerics": {"consistent": {"morris_viscosity_pa_s": None}}})
+                                "numerics": {"consistent": {"morris_viscosity_pa_s": None,
+                                                            "kernel": kernel}}})
     p = resolve(cfg)
     p = dataclasses.replace(p, numerics=dataclasses.replace(p.numerics, morris_from_config=False))
     _, record = calibrate(p, use_cache=False)
@@ -31,11 +33,12 @@ def one(profile: str, fluid: str) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--profile", default="quick")
+    ap.add_argument("--kernel", default="lucy", choices=("lucy", "wendland"))
     args = ap.parse_args()
     with ProcessPoolExecutor(2) as pool:
-        results = list(pool.map(one, [args.profile] * 2, ["LOVIS", "HIVIS"]))
+        results = list(pool.map(one, [args.profile] * 2, ["LOVIS", "HIVIS"], [args.kernel] * 2))
     print(json.dumps({"benchmark": "calibrate_viscosity", "profile": args.profile,
-                      "results": results}, indent=2))
+                      "kernel": args.kernel, "results": results}, indent=2))
 
 
 if __name__ == "__main__":

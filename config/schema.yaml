@@ -50,6 +50,7 @@ definitions:
           - {$ref: "#/definitions/per_fluid"}
       density_bound: {type: number, exclusiveMinimum: 0}
       core_range_over_spacing: {type: number, minimum: 0, maximum: 0.9}
+      kernel: {enum: [lucy, wendland]}
 properties:
   geometry:
     type: object

@@ -112,6 +112,20 @@ def validate_config(cfg: Mapping) -> None:
                           "stay independent of every probe")
 
 
+def _fluid_mass_factor(nset: Mapping, spacing: float) -> float:
+    """NumericsParams.fluid_mass_factor: 1 for Lucy's scheme (validated with m = rho0 s^3; its
+    quartic density kernel sums to 1.0064 rho0 on the starting lattice at 2.4 spacings, and its
+    clustering relaxes that); 1 / (the kernel's lattice density) for another: Wendland's sums
+    to 1.0175 rho0 there, and a Kolmogorov box started so (468 Pa) did not flow at all
+    (docs/engine.md 7)."""
+    kernel = nset.get("kernel", "lucy")
+    if kernel == "lucy":
+        return 1.0
+    from .kernels import lattice_density
+    h_density = nset.get("h_density_over_spacing", nset["h_over_spacing"])
+    return 1.0 / lattice_density(kernel, h_density)
+
+
 def config_hash(cfg: Mapping) -> str:
     return hashlib.sha256(json.dumps(cfg, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
@@ -230,6 +244,16 @@ class NumericsParams:
     settle_damping_per_s: float
     neighbor_skin_m: float      # neighbour-list skin (cost only: lists are checked every step)
     morris_effective_pa_s: float | None = None   # what the coefficient gives (measured)
+    # SPH kernel: lucy = the SPH package's (sph/rhosum's quartic density, Lucy's gradient);
+    # wendland = Wendland's C2 for both, through the compiled plugin (docs/engine.md 7)
+    kernel: str = "lucy"
+    # SPH mass of a fluid particle / (rho0 spacing^3): 1 for lucy; for another kernel the
+    # inverse of its summation density on the fluid's starting lattice, so that the fluid
+    # starts at rho0 and fills its nominal volume (kernels.lattice_density; docs/engine.md 7)
+    fluid_mass_factor: float = 1.0
+
+    def fluid_particle_mass_kg(self, rho0_kg_m3: float) -> float:
+        return rho0_kg_m3 * self.fluid_spacing_m ** 3 * self.fluid_mass_factor
 
 
 @dataclass(frozen=True)
@@ -454,7 +478,16 @@ def resolve(cfg: Mapping, for_run: bool = True) -> SimulationParams:
         wall_friction_cutoff_m=rc + wall["friction_reach_over_spacing"] * spacing,
         core_range_m=core_rc, core_k_n_m=core_k, settle_s=cfg["numerics"]["settle_s"],
         settle_damping_per_s=cfg["numerics"]["settle_damping_kg_s_per_kg"],
-        neighbor_skin_m=cfg["numerics"]["neighbor_skin_over_h"] * h)
+        neighbor_skin_m=cfg["numerics"]["neighbor_skin_over_h"] * h,
+        kernel=nset.get("kernel", "lucy"),
+        fluid_mass_factor=_fluid_mass_factor(nset, spacing))
+    if numerics.kernel != "lucy" and (numerics.viscosity != "morris"
+                                      or numerics.density != "summation"):
+        raise ConfigError(
+            f"config key 'numerics.{run_cfg['numerics']}.kernel' has value {numerics.kernel!r} "
+            f"with viscosity {numerics.viscosity!r} and density {numerics.density!r}; allowed: "
+            "'lucy', or another kernel with viscosity 'morris' and density 'summation' (the "
+            "plugin styles that carry it)")
     duration = run_cfg["duration_s"]
     if duration == "auto":
         from .motility import schedule_for   # motility needs these dataclasses: import late

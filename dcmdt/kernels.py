@@ -23,6 +23,36 @@ def wendland_c2(q: np.ndarray) -> np.ndarray:
     return np.where(q < 1, (1 + 4 * q) * (1 - q) ** 4, 0.0)
 
 
+def quartic(q: np.ndarray) -> np.ndarray:
+    """sph/rhosum's density kernel shape (1 - q^2)^4 (unnormalised); Lucy's scheme pairs it with
+    Lucy's gradient in the momentum equation."""
+    q = np.asarray(q, dtype=float)
+    return np.where(q < 1, (1 - q * q) ** 4, 0.0)
+
+
+# the density kernel of each `numerics.<set>.kernel` choice
+DENSITY_SHAPE = {"lucy": quartic, "wendland": wendland_c2}
+
+
+def normalisation_3d(shape, samples: int = 20001) -> float:
+    """C such that C shape(r / H) / H^3 integrates to 1 over space."""
+    q = np.linspace(0.0, 1.0, samples)
+    return 1.0 / (4 * np.pi * np.trapezoid(shape(q) * q * q, q))
+
+
+def lattice_density(kernel: str, support_over_spacing: float) -> float:
+    """The summation density, over rho0, of a particle of mass rho0 s^3 on the simple cubic lattice
+    of spacing s (the fluid's start, dcmdt.geometry) with the density kernel of `kernel` of
+    support H = support_over_spacing s: sum over lattice points within H of C shape(r/H) (s/H)^3.
+    Lucy's scheme: 1.0064 at 2.4 spacings; Wendland's: 1.0175."""
+    shape = DENSITY_SHAPE[kernel]
+    n = int(np.ceil(support_over_spacing))
+    g = np.arange(-n, n + 1)
+    r = np.sqrt((g[:, None, None] ** 2 + g[None, :, None] ** 2 + g[None, None, :] ** 2)
+                .ravel()) / support_over_spacing
+    return float(normalisation_3d(shape) * shape(r).sum() / support_over_spacing ** 3)
+
+
 def fourier_3d(shape, kh: np.ndarray, samples: int = 4001) -> np.ndarray:
     """3D Fourier transform of the radial function shape(r / H) at wavenumbers kh = k H, over its
     value at k = 0 (so 1 at kh -> 0): 4 pi int r^2 W sin(kr)/(kr) dr / 4 pi int r^2 W dr."""

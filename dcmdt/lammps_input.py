@@ -85,7 +85,7 @@ def write_data(path: Path, particles: geo.Particles, p: SimulationParams) -> Non
         rho[fluid] = geo.hydrostatic_density(height, particles.fluid_level_z_m,
                                              p.fluid.rho0_kg_m3, p.numerics.c0_m_s,
                                              p.fluid.gravity_m_s2)
-    fluid_mass = p.fluid.rho0_kg_m3 * particles.fluid_spacing_m ** 3
+    fluid_mass = p.numerics.fluid_particle_mass_kg(p.fluid.rho0_kg_m3)
     classes = rheology.classes_for(p)
     extra = classes.types[1:] if classes else ()
     lines = ["dcmdt system (SI units)", "",
@@ -137,11 +137,24 @@ def pair_section(p: SimulationParams) -> list[str]:
     styles = []
     # the summation density: the plugin's half-list style, or the stock one (the same sums in
     # another order; dcmdt.lammps_plugin)
+    # the fluid momentum: the stock style, or the plugin's (Lucy's kernel: the stock forces to
+    # the last bit, when DCMDT_COMPILED_STYLES asks for it; another kernel: only the plugin's)
     rhosum = lammps_plugin.DENSITY if lammps_plugin.compiled("rhosum") else "sph/rhosum"
-    if n.density == "summation":
-        styles.append(f"{rhosum} 1")
     sph_style = "sph/taitwater/morris" if n.viscosity == "morris" else "sph/taitwater"
-    styles.append(sph_style)
+    if n.kernel != "lucy":   # config.resolve allows it with Morris and summation only
+        lib, why = lammps_plugin.library()
+        if lib is None:
+            raise RuntimeError(f"numerics kernel {n.kernel!r} needs the compiled dcmdt plugin, "
+                               f"which is not available: {why}; use kernel 'lucy' (the stock "
+                               "SPH styles) or make a C++ compiler available")
+        rhosum, sph_style = lammps_plugin.DENSITY, lammps_plugin.MOMENTUM
+        styles += [f"{rhosum} 1 {n.kernel}", f"{sph_style} {n.kernel}"]
+    else:
+        if n.viscosity == "morris" and lammps_plugin.compiled("sph"):
+            sph_style = lammps_plugin.MOMENTUM
+        if n.density == "summation":
+            styles.append(f"{rhosum} 1")
+        styles.append(f"{sph_style} lucy" if sph_style == lammps_plugin.MOMENTUM else sph_style)
     # The no-slip drag reaches a quarter fluid spacing beyond the soft wall
     # (numerics.wall.friction_reach_over_spacing), with a flat weight (w = 1): the first fluid
     # layer sits at the soft wall's cutoff, where a DPD weight (1 - r/rc)^ws vanishes
@@ -279,7 +292,7 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
     L += ["atom_modify map array", "processors * 1 1"]
     L.append(f"read_data {start}" if start.endswith(".data") else f"read_restart {start}")
     # per-atom (inertial) masses; the per-type masses of the data file are SPH masses
-    fluid_mass = p.fluid.rho0_kg_m3 * particles.fluid_spacing_m ** 3
+    fluid_mass = p.numerics.fluid_particle_mass_kg(p.fluid.rho0_kg_m3)
     L += ["fix inertia all property/atom rmass ghost yes"]
     # Fixes with per-atom restart data (the tether's neutral positions) are defined right
     # after read_restart, before `balance` migrates atoms: defined later, with 2 ranks, the
@@ -370,8 +383,8 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
         settling = end <= plan.settle_steps
         if settling:
             stage = c  # settling chunks come first: damping 1, 0.1, 0.01 x settle_damping
-            gamma = (n.settle_damping_per_s * 10.0 ** (-stage) * p.fluid.rho0_kg_m3
-                     * particles.fluid_spacing_m ** 3)
+            gamma = (n.settle_damping_per_s * 10.0 ** (-stage)
+                     * n.fluid_particle_mass_kg(p.fluid.rho0_kg_m3))
             L.append(f"fix settle fluid viscous {gamma:.6e}")
         L += [f"dump fluid fluid custom/gz {plan.output_every} frames/fluid_c{c:04d}.lammpstrj.gz "
               "id x y z vx vy vz c_rho",

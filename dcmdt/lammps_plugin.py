@@ -1,4 +1,5 @@
-"""The twin's compiled LAMMPS plugin: two pair styles that the stock ones do more slowly.
+"""The twin's compiled LAMMPS plugin: pair styles that the stock ones do more slowly, or not at
+all.
 
 - `dcmdt/drag` (dcmdt/plugin/pair_dcmdt_drag.cpp), the no-slip wall drag. The stock
   `dpd/ext/tstat` at zero temperature computes it, plus a random force of amplitude 0 for which
@@ -10,15 +11,22 @@
   beside the half list (a step x 0.76-0.85, docs/engine.md 6a). The sums run in another order,
   so the densities differ from the stock style's in their last bits (within 1e-15 relative,
   tests/test_plugin.py) and with them every chaotic trajectory: the twin's trajectories, golden
-  files and synthetic data are those of the plugin.
+  files and synthetic data are those of the plugin. Its `wendland` option sums Wendland's C2
+  kernel instead of sph/rhosum's quartic one.
+- `dcmdt/sph` (dcmdt/plugin/pair_dcmdt_sph.cpp), the fluid momentum of `sph/taitwater/morris`
+  with Lucy's kernel (the stock forces to the last bit, tests/test_plugin.py; used only where
+  the switch names `sph`) or Wendland's C2 (`numerics.<set>.kernel: wendland`, which has no
+  stock style: positive definite in 3D, so the pressure force does not pair particles,
+  docs/engine.md 7).
 
 Both are compiled once per LAMMPS build into one library, against the headers the `lammps`
 wheel ships, into ~/.cache/dcmdt/plugin/ (or $XDG_CACHE_HOME), and loaded with `plugin load`.
 Without a C++ compiler, or if the build fails, the twin uses the stock styles and says why in
-run.json (`wall_drag`, `density_summation`): the same physics, slower, and (for the density)
-other last bits. DCMDT_COMPILED_STYLES chooses: unset or empty, both; `none`, the stock
-styles; a comma-separated list of `drag`, `rhosum`, those (the bit-identity test of the drag
-runs `rhosum` against `drag,rhosum`).
+run.json (`wall_drag`, `density_summation`, `fluid_momentum`): the same physics, slower, and
+(for the density) other last bits; the Wendland kernel then stops the run before it starts.
+DCMDT_COMPILED_STYLES chooses for Lucy's scheme: unset or empty, `drag,rhosum`; `none`, the
+stock styles; a comma-separated list of `drag`, `rhosum`, `sph`, those (the bit-identity test
+of the drag runs `rhosum` against `drag,rhosum`).
 """
 from __future__ import annotations
 
@@ -36,11 +44,14 @@ from . import cache_dir, lammps_env
 PLUGIN_DIR = Path(__file__).resolve().parent / "plugin"
 # the library's entry point (which registers both styles) and the two styles
 SOURCES = tuple(PLUGIN_DIR / n for n in ("dcmdt_plugin.cpp", "pair_dcmdt_drag.cpp",
-                                         "pair_dcmdt_rhosum.cpp"))
+                                         "pair_dcmdt_rhosum.cpp", "pair_dcmdt_sph.cpp"))
 SWITCH = "DCMDT_COMPILED_STYLES"
-DRAG, DENSITY = "dcmdt/drag", "dcmdt/rhosum"
-STOCK = {"drag": "dpd/ext/tstat", "rhosum": "sph/rhosum"}      # by the switch's names
-COMPILED = {"drag": DRAG, "rhosum": DENSITY}
+DRAG, DENSITY, MOMENTUM = "dcmdt/drag", "dcmdt/rhosum", "dcmdt/sph"
+STOCK = {"drag": "dpd/ext/tstat", "rhosum": "sph/rhosum", "sph": "sph/taitwater/morris"}
+COMPILED = {"drag": DRAG, "rhosum": DENSITY, "sph": MOMENTUM}     # by the switch's names
+# what an unset switch uses: the momentum's compiled copy computes the stock forces to the
+# last bit no faster (docs/engine.md 6a), so Lucy's scheme keeps the stock style by default
+DEFAULT = "drag,rhosum"
 # no fused multiply-adds: the stock styles' build has none, and the drag's bit-identity needs
 # the same rounding of every product and sum
 FLAGS = ("-O2", "-fPIC", "-shared", "-std=c++17", "-ffp-contract=off", "-DLAMMPS_SMALLBIG")
@@ -57,14 +68,15 @@ def _mpi_include() -> Path | None:
 def wanted() -> frozenset[str]:
     """The compiled styles the switch asks for. A value other than those allowed is an error
     (ValueError), not a silent choice."""
-    value = (os.environ.get(SWITCH) or "drag,rhosum").strip()
+    value = (os.environ.get(SWITCH) or DEFAULT).strip()
     if value == "none":
         return frozenset()
     names = [n.strip() for n in value.split(",")]
     if not names or any(n not in COMPILED for n in names):
         raise ValueError(f"environment variable {SWITCH}={value!r}: allowed are unset or empty "
-                         "(both compiled styles, the default), 'none' (the stock dpd/ext/tstat "
-                         "and sph/rhosum), or a comma-separated list of 'drag' and 'rhosum'")
+                         f"({DEFAULT}, the default), 'none' (the stock dpd/ext/tstat, "
+                         "sph/rhosum and sph/taitwater/morris), or a comma-separated list of "
+                         "'drag', 'rhosum' and 'sph'")
     return frozenset(names)
 
 
@@ -114,17 +126,23 @@ def library() -> tuple[Path | None, str]:
 
 
 def compiled(name: str) -> bool:
-    """Whether the twin uses the compiled style `name` ('drag' or 'rhosum')."""
+    """Whether the twin uses the compiled style `name` ('drag', 'rhosum' or 'sph') for Lucy's
+    scheme (another kernel has the plugin's density and momentum styles only)."""
     return name in wanted() and library()[0] is not None
 
 
-def choice() -> dict[str, str]:
-    """Which style computes the drag and the density, and why (run.json's `wall_drag` and
-    `density_summation`)."""
+def choice(kernel: str = "lucy", viscosity: str = "morris") -> dict[str, str]:
+    """Which style computes the drag, the density and the fluid momentum, and why (run.json's
+    `wall_drag`, `density_summation`, `fluid_momentum`)."""
     lib, why = library()
     out = {}
-    for key, name in (("wall_drag", "drag"), ("density_summation", "rhosum")):
-        if compiled(name):
+    for key, name in (("wall_drag", "drag"), ("density_summation", "rhosum"),
+                      ("fluid_momentum", "sph")):
+        if name != "drag" and kernel != "lucy":
+            out[key] = f"{COMPILED[name]} {kernel} (compiled plugin {lib})"
+        elif name == "sph" and viscosity != "morris":
+            out[key] = "sph/taitwater (stock: Monaghan's viscosity has no compiled style)"
+        elif compiled(name):
             out[key] = f"{COMPILED[name]} (compiled plugin {lib})"
         else:
             reason = why if name in wanted() else f"{SWITCH} leaves it out"

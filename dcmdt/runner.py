@@ -235,7 +235,8 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
               "profile": p.run.profile, "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
               "resumed_from_step": first_step if first_step else None,
               "viscosity_calibration": viscosity_record,
-              **lammps_plugin.choice(),    # which drag and density styles, and why
+              # which drag, density and momentum styles, and why
+              **lammps_plugin.choice(p.numerics.kernel, p.numerics.viscosity),
               "effects": p.effects.active() if p.effects is not None else [],
               "wall_seconds_previous": (prev or {}).get("wall_seconds", 0.0)}
     write_json(rd.run_json, status)

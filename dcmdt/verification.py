@@ -36,7 +36,7 @@ def kolmogorov_input(p: SimulationParams, cells: int = 12, amplitude_m_s: float 
     spin = int(math.ceil(spin_up_decay_times * t_visc / p.numerics.dt_s))
     avg = int(math.ceil(average_decay_times * t_visc / p.numerics.dt_s))
     every = max(1, avg // 200)
-    mass = p.fluid.rho0_kg_m3 * (1.0 + compression) * s ** 3
+    mass = p.numerics.fluid_particle_mass_kg(p.fluid.rho0_kg_m3) * (1.0 + compression)
     lines = ["units si", "atom_style sph", "boundary p p p", f"lattice sc {s:.8g}",
              f"region box block 0 {cells} 0 {cells} 0 {cells}", "create_box 4 box",
              "create_atoms 1 box", f"mass * {mass:.8g}",
@@ -161,7 +161,7 @@ def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings:
     th = 2 * math.pi * np.arange(ppr) / ppr
     wall = np.array([(i * r0, Rp * math.cos(a), Rp * math.sin(a))
                      for i in range(length_rings) for a in th])
-    fluid_mass = fl.rho0_kg_m3 * s * s * sx
+    fluid_mass = fl.rho0_kg_m3 * s * s * sx * p.numerics.fluid_mass_factor
     wall_mass = fl.rho0_kg_m3 * (2 * math.pi * Rp / ppr * r0) * rc   # = lammps_input.wall_sph_mass
     classes = rheology.classes_for(p)
     n_types = 4 + (classes.n - 1 if classes else 0)

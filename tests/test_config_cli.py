@@ -19,11 +19,24 @@ from .conftest import run_cli
     ({"numerics": {"consistent": {"density": "magic"}}}, ["numerics.consistent.density", "magic",
                                                          "continuity", "summation"]),
     ({"geometry": {"fixed_row_indices": [0, 30]}}, ["geometry.fixed_row_indices", "30", "< particles_per_ring"]),
+    ({"numerics": {"consistent": {"kernel": "cubic"}}}, ["numerics.consistent.kernel", "cubic",
+                                                        "lucy", "wendland"]),
 ])
 def test_invalid_config_names_key_value_and_allowed(overrides, words):
     with pytest.raises(ConfigError) as err:
         load_config("test", overrides)
     for w in words:
+        assert w in str(err.value), (w, str(err.value))
+
+
+def test_wendland_kernel_needs_morris_viscosity_and_summation_density():
+    """The kernel lives in the plugin's density and Morris momentum styles only: the paper's
+    numerics (Monaghan's viscosity) with it must stop at the config, not in LAMMPS."""
+    cfg = load_config("test", {"run": {"numerics": "paper"},
+                               "numerics": {"paper": {"kernel": "wendland"}}})
+    with pytest.raises(ConfigError) as err:
+        resolve(cfg)
+    for w in ("numerics.paper.kernel", "'wendland'", "'monaghan'", "'lucy'"):
         assert w in str(err.value), (w, str(err.value))
 
 

@@ -30,3 +30,23 @@ def test_cluster_prediction_at_the_engine_support():
     # clusters ~1.5 spacings apart holding ~3 particles (measured in the twin: clusters of 3-4)
     assert pred["wavelength_over_spacing"] == pytest.approx(1.47, abs=0.02)
     assert 3.0 < pred["particles_per_cluster"] < 3.5
+
+
+def test_density_kernels_are_normalised_as_the_plugin_writes_them():
+    """The constants of dcmdt/plugin (sph/rhosum's quartic 2.1541870227, Wendland's 21/(2 pi))
+    against the exact integrals: int_0^1 q^2 (1 - q^2)^4 dq = 1/3 - 4/5 + 6/7 - 4/9 + 1/11 and
+    int_0^1 q^2 (1 - q)^4 (1 + 4q) dq = 1/42."""
+    quartic = 1 / (4 * np.pi * (1 / 3 - 4 / 5 + 6 / 7 - 4 / 9 + 1 / 11))
+    assert kernels.normalisation_3d(kernels.quartic) == pytest.approx(quartic, rel=1e-9)
+    assert quartic == pytest.approx(2.1541870227086614782, rel=1e-15)
+    assert kernels.normalisation_3d(kernels.wendland_c2) == pytest.approx(21 / (2 * np.pi), rel=1e-9)
+
+
+def test_lattice_density_tends_to_one_with_the_support():
+    """A normalised smooth kernel summed over a lattice converges to its integral: at 6 spacings
+    within 1e-3 of rho0; at the engine's 2.4 the quartic reads 0.64 % and Wendland 1.75 % high
+    (the start the Wendland scheme's fluid mass corrects, config.NumericsParams)."""
+    for kernel in ("lucy", "wendland"):
+        assert kernels.lattice_density(kernel, 6.0) == pytest.approx(1.0, abs=1e-3)
+    assert kernels.lattice_density("lucy", 2.4) == pytest.approx(1.0064, abs=1e-4)
+    assert kernels.lattice_density("wendland", 2.4) == pytest.approx(1.0175, abs=1e-4)

@@ -11,11 +11,12 @@ import gzip
 import json
 import os
 import re
+import subprocess
 
 import numpy as np
 import pytest
 
-from dcmdt import lammps_plugin
+from dcmdt import kernels, lammps_env, lammps_plugin
 from dcmdt.config import load_config, resolve
 from dcmdt.lammps_input import pair_section
 from dcmdt.verification import checkpoint_input, one_force_evaluation
@@ -114,8 +115,18 @@ def test_compiled_drag_run_is_bit_identical_to_the_stock_style(tmp_path):
             assert a.read() == b.read(), f
 
 
+@pytest.fixture(scope="module")
+def wave_run(tmp_path_factory):
+    """A test-profile run 0.3 s into the fast wave (the wall moving, fluid against it), one
+    rank: its last checkpoint is the configuration the force comparisons evaluate."""
+    run = tmp_path_factory.mktemp("plugin") / "run"
+    run_cli("simulate", "--quiet", "--profile", "test", "--speed", "fast", "--duration", "0.3",
+            "--ranks", "1", "--out", str(run))
+    return run
+
+
 @pytest.mark.lammps
-def test_half_list_density_equals_the_stock_summation_to_rounding(tmp_path):
+def test_half_list_density_equals_the_stock_summation_to_rounding(wave_run):
     """On a configuration 0.3 s into the fast wave (the wall moving, fluid against it), one
     force evaluation with each style on 1 and 2 ranks (2: the ghosts' shares go back to their
     owners by reverse communication). Tolerances: the two sum the same terms in another order,
@@ -126,9 +137,7 @@ def test_half_list_density_equals_the_stock_summation_to_rounding(tmp_path):
     the Tait pressure; 1e-9 of the largest force on one rank (measured 2e-14); on two ranks
     the stock style's own difference from one rank (the decomposition rounds coordinates;
     1.6e-7 to 3.9e-7 measured) bounds them, so 1e-5 there."""
-    run = tmp_path / "run"
-    run_cli("simulate", "--quiet", "--profile", "test", "--speed", "fast", "--duration", "0.3",
-            "--ranks", "1", "--out", str(run))
+    run = wave_run
     setup = checkpoint_input(run)
     assert " dcmdt/rhosum 1 " in setup
     for ranks, force_tol in ((1, 1e-9), (2, 1e-5)):
@@ -143,3 +152,73 @@ def test_half_list_density_equals_the_stock_summation_to_rounding(tmp_path):
         # (the walls are outside compute rho's group, 0 in both dumps: their rho enters no force)
         df = np.abs(half[:, 3:] - stock[:, 3:]).max() / np.abs(stock[:, 3:]).max()
         assert df < force_tol, (ranks, df)
+
+
+@pytest.mark.lammps
+def test_compiled_lucy_momentum_gives_the_stock_forces_to_the_last_bit(wave_run):
+    """`dcmdt/sph lucy` writes sph/taitwater/morris's arithmetic in its order (the code its
+    Wendland kernel shares): on the wave's configuration, one force evaluation with each on 1
+    and 2 ranks, every density and force identical."""
+    setup = checkpoint_input(wave_run)
+    assert " sph/taitwater/morris " in setup
+    compiled = "\n".join(
+        l.replace(" sph/taitwater/morris", " dcmdt/sph lucy") if l.startswith("pair_style")
+        else l.replace(" sph/taitwater/morris ", " dcmdt/sph ") for l in setup.splitlines())
+    for ranks in (1, 2):
+        ours = one_force_evaluation(compiled, wave_run, f"sph_{ranks}", ranks)
+        stock = one_force_evaluation(setup, wave_run, f"sph_stock_{ranks}", ranks)
+        assert (stock[:, 1] == 1).sum() > 1000
+        assert np.array_equal(ours, stock), (ranks, np.abs(ours - stock).max())
+
+
+@pytest.mark.lammps
+def test_wendland_density_and_pressure_force_match_their_formulas(tmp_path):
+    """The Wendland kernel of `dcmdt/rhosum ... wendland` and `dcmdt/sph wendland` against the
+    formulas evaluated here independently: a jittered lattice of 216 fluid particles in a
+    periodic box (6 spacings, support 2.4), at rest, one force evaluation.
+    rho_i = m W(0) + sum_j m W(r_ij), W = C (1 - q)^4 (1 + 4q) / H^3 with C the numerical
+    normalisation (kernels.normalisation_3d); F_i = -sum_j m^2 (p_i/rho_i^2 + p_j/rho_j^2)
+    W'(r_ij) e_ij with W' by central differences and p the Tait pressure. Tolerances: rho 1e-9
+    relative (C's quadrature is exact to 1e-15); forces 1e-6 of the largest (W' by
+    differences, 1e-9; the pressure amplifies rho's error 7x over its deviation of a few %). A wrong
+    constant, power of H or sign is off by orders of magnitude."""
+    s, n, rho0, c0 = 0.004, 6, 1017.0, 5.0
+    H, m = 2.4 * s, rho0 * s ** 3
+    lib, why = lammps_plugin.library()
+    assert lib is not None, why
+    dump = tmp_path / "w.txt"
+    (tmp_path / "w.lmp").write_text("\n".join([
+        "units si", "atom_style sph", "boundary p p p", f"plugin load {lib}",
+        f"lattice sc {s}", f"region box block 0 {n} 0 {n} 0 {n}", "create_box 1 box",
+        "create_atoms 1 box", f"mass 1 {m:.17g}", f"set group all sph/rho {rho0}",
+        f"displace_atoms all random {0.1 * s} {0.1 * s} {0.1 * s} 2026 units box",
+        "comm_modify vel yes", f"neighbor {0.1 * H} bin",
+        "pair_style hybrid/overlay dcmdt/rhosum 1 wendland dcmdt/sph wendland",
+        f"pair_coeff 1 1 dcmdt/rhosum {H:.17g}",
+        f"pair_coeff 1 1 dcmdt/sph {rho0} {c0} 0.026 {H:.17g}",
+        "compute rho all sph/rho/atom", "run 0",
+        f"write_dump all custom {dump.name} id x y z c_rho fx fy fz modify sort id "
+        "format float %.17g", ""]))
+    proc = subprocess.run(lammps_env.command("w.lmp", "w.log", 1), cwd=tmp_path,
+                          env=lammps_env.environment(), capture_output=True, text=True)
+    assert proc.returncode == 0 and dump.exists(), proc.stdout[-2000:]
+    d = np.loadtxt(dump, skiprows=9)
+    x, rho, force = d[:, 1:4], d[:, 4], d[:, 5:8]
+    L = n * s
+    sep = x[:, None, :] - x[None, :, :]
+    sep -= L * np.round(sep / L)                        # minimum image (H < L / 2)
+    r = np.linalg.norm(sep, axis=2)
+    C = kernels.normalisation_3d(kernels.wendland_c2)
+    W = lambda rr: C * kernels.wendland_c2(rr / H) / H ** 3
+    off = ~np.eye(len(x), dtype=bool)
+    rho_ref = m * (W(0.0) + np.where(off, W(r), 0.0).sum(axis=1))
+    assert np.abs(rho / rho_ref - 1).max() < 1e-9
+    assert 0.003 < np.abs(rho_ref / rho0 - 1).max() < 0.3      # the jitter moved the densities
+    p = c0 ** 2 * rho0 / 7 * ((rho_ref / rho0) ** 7 - 1)
+    step = 1e-6 * H
+    dW = (W(r + step) - W(r - step)) / (2 * step)
+    inside = off & (r < H)
+    unit = np.divide(sep, r[:, :, None], out=np.zeros_like(sep), where=inside[:, :, None])
+    coef = -m * m * (p[:, None] / rho_ref[:, None] ** 2 + p[None, :] / rho_ref[None, :] ** 2)
+    f_ref = (np.where(inside, coef * dW, 0.0)[:, :, None] * unit).sum(axis=1)
+    assert np.abs(force - f_ref).max() < 1e-6 * np.abs(f_ref).max()

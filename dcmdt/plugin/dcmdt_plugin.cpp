@@ -1,10 +1,12 @@
-/* dcmdt: the twin's LAMMPS plugin, one library with its two pair styles (dcmdt.lammps_plugin
-   builds it from this file, pair_dcmdt_drag.cpp and pair_dcmdt_rhosum.cpp; `plugin load`
-   registers both):
+/* dcmdt: the twin's LAMMPS plugin, one library with its three pair styles (dcmdt.lammps_plugin
+   builds it from this file, pair_dcmdt_drag.cpp, pair_dcmdt_rhosum.cpp and pair_dcmdt_sph.cpp;
+   `plugin load` registers them):
      dcmdt/drag    the no-slip wall drag, the stock dpd/ext/tstat's zero-temperature force
                    to the last bit, without its noise (pair_dcmdt_drag.cpp);
      dcmdt/rhosum  the summation density of sph/rhosum on a half neighbour list
-                   (pair_dcmdt_rhosum.cpp). */
+                   (pair_dcmdt_rhosum.cpp), its kernel sph/rhosum's quartic or Wendland's C2;
+     dcmdt/sph     the fluid momentum of sph/taitwater/morris, its kernel Lucy's (the stock
+                   style to the last bit) or Wendland's C2 (pair_dcmdt_sph.cpp). */
 
 #include "lammps.h"
 
@@ -49,6 +51,7 @@ class Pair;
 
 LAMMPS_NS::Pair *dcmdt_create_drag(LAMMPS_NS::LAMMPS *lmp);
 LAMMPS_NS::Pair *dcmdt_create_rhosum(LAMMPS_NS::LAMMPS *lmp);
+LAMMPS_NS::Pair *dcmdt_create_sph(LAMMPS_NS::LAMMPS *lmp);
 
 extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
 {
@@ -59,4 +62,7 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   dcmdt_register_pair(version, lmp, handle, regfunc, "dcmdt/rhosum",
                       "dcmdt summation density (sph/rhosum's, on a half neighbour list)",
                       reinterpret_cast<lammpsplugin_factory1 *>(&dcmdt_create_rhosum));
+  dcmdt_register_pair(version, lmp, handle, regfunc, "dcmdt/sph",
+                      "dcmdt fluid momentum (sph/taitwater/morris's, with a Lucy or Wendland C2 kernel)",
+                      reinterpret_cast<lammpsplugin_factory1 *>(&dcmdt_create_sph));
 }

@@ -1,11 +1,14 @@
 /* dcmdt: the summation density of sph/rhosum (3d) on a HALF neighbour list, as a
    LAMMPS plugin pair style (docs/engine.md 6, 6a).
 
-   pair_style dcmdt/rhosum NSTEP
+   pair_style dcmdt/rhosum NSTEP [KERNEL]     KERNEL: quartic (the default) | wendland
    pair_coeff I J h
 
-   rho_i = m_i W(0, h_ii) + sum_j m_j W(r_ij, h_ij), W(r, h) = 2.1541870227 (1 - r^2/h^2)^4 / h^3
-   (the kernel and the arithmetic of sph/rhosum in 3d), every NSTEP steps. The stock style
+   rho_i = m_i W(0, h_ii) + sum_j m_j W(r_ij, h_ij), every NSTEP steps, with
+     quartic   W(r, h) = 2.1541870227 (1 - r^2/h^2)^4 / h^3 (the kernel and the arithmetic of
+               sph/rhosum in 3d), or
+     wendland  W(r, h) = 21/(2 pi h^3) (1 - q)^4 (1 + 4q), q = r/h (Wendland's C2 function,
+               positive definite in 3D; with dcmdt/sph's `wendland` gradient, docs/engine.md 7). The stock style
    asks for a full list, so it visits every pair twice, and LAMMPS builds that full list
    beside the half list the twin's other pair styles share. Here each pair is visited once and both sums are updated;
    the ghosts' shares are summed onto their owners by reverse communication, then rho is sent
@@ -26,6 +29,9 @@
 #include "pair.h"
 #include "update.h"
 #include "utils.h"
+
+#include <cmath>
+#include <cstring>
 
 using namespace LAMMPS_NS;
 
@@ -81,10 +87,18 @@ class PairDcmdtRhosum : public Pair {
           const double dz = zi - x[j][2];
           const double rsq = dx * dx + dy * dy + dz * dz;
           if (rsq < cutsq_i[jtype]) {
-            double wf = 1.0 - rsq * ihsq_i[jtype];
-            wf = wf * wf;
-            wf = wf * wf;
-            wf = 2.1541870227086614782e0 * wf * ihsq_i[jtype] * ih_i[jtype];
+            double wf;
+            if (wendland) {
+              const double q = sqrt(rsq) * ih_i[jtype];
+              const double u = 1.0 - q;
+              wf = 3.3422538049298023e0 * (u * u) * (u * u) * (1.0 + 4.0 * q)
+                   * ihsq_i[jtype] * ih_i[jtype];
+            } else {
+              wf = 1.0 - rsq * ihsq_i[jtype];
+              wf = wf * wf;
+              wf = wf * wf;
+              wf = 2.1541870227086614782e0 * wf * ihsq_i[jtype] * ih_i[jtype];
+            }
             rho_i += mass[jtype] * wf;
             if (newton_pair || j < nlocal) rho[j] += mi * wf;
           }
@@ -97,8 +111,11 @@ class PairDcmdtRhosum : public Pair {
   }
   void settings(int narg, char **arg) override
   {
-    if (narg != 1) error->all(FLERR, "pair_style dcmdt/rhosum takes one argument: NSTEP");
+    if (narg < 1 || narg > 2 || (narg == 2 && strcmp(arg[1], "quartic") != 0
+                                 && strcmp(arg[1], "wendland") != 0))
+      error->all(FLERR, "pair_style dcmdt/rhosum NSTEP [quartic|wendland]");
     nstep = utils::inumeric(FLERR, arg[0], false, lmp);
+    wendland = narg == 2 && strcmp(arg[1], "wendland") == 0;
   }
   void coeff(int narg, char **arg) override
   {
@@ -123,7 +140,7 @@ class PairDcmdtRhosum : public Pair {
     const double h = cut[i][j];
     ih[i][j] = ih[j][i] = 1.0 / h;
     ihsq[i][j] = ihsq[j][i] = ih[i][j] * ih[i][j];
-    if (i == j) self[i] = 2.1541870227086614782 / (h * h * h);
+    if (i == j) self[i] = (wendland ? 3.3422538049298023 : 2.1541870227086614782) / (h * h * h);
     return cut[i][j];
   }
   int pack_forward_comm(int n, int *list_, double *buf, int, int *) override
@@ -150,6 +167,7 @@ class PairDcmdtRhosum : public Pair {
   }
  private:
   int nstep = 1;
+  int wendland = 0;
   double **cut = nullptr, **ih = nullptr, **ihsq = nullptr;
   double *self = nullptr;
   void allocate()

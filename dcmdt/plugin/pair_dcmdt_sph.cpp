@@ -1,0 +1,185 @@
+/* dcmdt: the fluid momentum of sph/taitwater/morris (3d) with a choice of kernel, as a LAMMPS
+   plugin pair style (docs/engine.md 7).
+
+   pair_style dcmdt/sph KERNEL          KERNEL: lucy | wendland
+   pair_coeff I J rho0 c0 eta_Morris h
+
+   Tait pressure p = B ((rho/rho0)^7 - 1), B = c0^2 rho0 / 7; pressure force
+   -m_i m_j (p_i/rho_i^2 + p_j/rho_j^2) grad W; Morris viscosity 2 eta m_i m_j / (rho_i rho_j)
+   (dW/dr / r) dv; the density rate and thermal-energy rate as the stock style writes them.
+   With `lucy` the kernel, the arithmetic and its order are those of the stock
+   sph/taitwater/morris, so its forces are the stock style's to the last bit
+   (tests/test_plugin.py). With `wendland` the gradient is that of Wendland's C2 function of
+   support h, W = 21/(2 pi h^3) (1 - q)^4 (1 + 4q), q = r/h, whose 3D Fourier transform is
+   positive: the pressure force then has no pairing instability, which Lucy's kernel (its
+   transform negative at k h = 10.2) has in 3D (dcmdt.kernels). As in the stock style, wfd is
+   dW/dr / r:
+     Lucy      -105 * 12 / (16 pi) (h - r)^2 / h^7 = -25.0669... (h - r)^2 / h^7
+     Wendland  -21 * 20 / (2 pi)   (h - r)^3 / h^8 = -66.8450... (h - r)^3 / h^8 */
+
+#include "atom.h"
+#include "domain.h"
+#include "error.h"
+#include "force.h"
+#include "memory.h"
+#include "neigh_list.h"
+#include "neighbor.h"
+#include "pair.h"
+#include "utils.h"
+
+#include <cmath>
+#include <cstring>
+
+using namespace LAMMPS_NS;
+
+namespace {
+
+class PairDcmdtSph : public Pair {
+ public:
+  explicit PairDcmdtSph(LAMMPS *lmp) : Pair(lmp)
+  {
+    if ((atom->esph_flag != 1) || (atom->rho_flag != 1) || (atom->vest_flag != 1))
+      error->all(FLERR, "pair dcmdt/sph needs atom_style sph's energy, density and vest");
+    restartinfo = 0; single_enable = 0; writedata = 0;
+  }
+  ~PairDcmdtSph() override
+  {
+    if (allocated) {
+      memory->destroy(setflag); memory->destroy(cutsq); memory->destroy(cut);
+      memory->destroy(rho0); memory->destroy(B); memory->destroy(viscosity);
+    }
+  }
+  void compute(int eflag, int vflag) override
+  {
+    ev_init(eflag, vflag);
+    double **v = atom->vest;
+    double **x = atom->x;
+    double **f = atom->f;
+    const double *rho = atom->rho;
+    const double *mass = atom->mass;
+    double *desph = atom->desph;
+    double *drho = atom->drho;
+    const int *type = atom->type;
+    const int nlocal = atom->nlocal;
+    const int newton_pair = force->newton_pair;
+    const int inum = list->inum;
+    const int *ilist = list->ilist;
+    for (int ii = 0; ii < inum; ii++) {
+      const int i = ilist[ii];
+      const double xtmp = x[i][0], ytmp = x[i][1], ztmp = x[i][2];
+      const double vxtmp = v[i][0], vytmp = v[i][1], vztmp = v[i][2];
+      const int itype = type[i];
+      const int *jlist = list->firstneigh[i];
+      const int jnum = list->numneigh[i];
+      const double imass = mass[itype];
+      double tmp = rho[i] / rho0[itype];
+      double fi = tmp * tmp * tmp;
+      fi = B[itype] * (fi * fi * tmp - 1.0) / (rho[i] * rho[i]);
+      for (int jj = 0; jj < jnum; jj++) {
+        const int j = jlist[jj] & NEIGHMASK;
+        const double delx = xtmp - x[j][0];
+        const double dely = ytmp - x[j][1];
+        const double delz = ztmp - x[j][2];
+        const double rsq = delx * delx + dely * dely + delz * delz;
+        const int jtype = type[j];
+        const double jmass = mass[jtype];
+        if (rsq < cutsq[itype][jtype]) {
+          const double h = cut[itype][jtype];
+          const double ih = 1.0 / h;
+          const double ihsq = ih * ih;
+          double wfd = h - sqrt(rsq);
+          if (wendland)
+            wfd = -66.845076098596053812e0 * wfd * wfd * wfd * ihsq * ihsq * ihsq * ihsq;
+          else
+            wfd = -25.066903536973515383e0 * wfd * wfd * ihsq * ihsq * ihsq * ih;
+          tmp = rho[j] / rho0[jtype];
+          double fj = tmp * tmp * tmp;
+          fj = B[jtype] * (fj * fj * tmp - 1.0) / (rho[j] * rho[j]);
+          const double velx = vxtmp - v[j][0];
+          const double vely = vytmp - v[j][1];
+          const double velz = vztmp - v[j][2];
+          const double delVdotDelR = delx * velx + dely * vely + delz * velz;
+          double fvisc = 2 * viscosity[itype][jtype] / (rho[i] * rho[j]);
+          fvisc *= imass * jmass * wfd;
+          const double fpair = -imass * jmass * (fi + fj) * wfd;
+          const double deltaE =
+              -0.5 * (fpair * delVdotDelR + fvisc * (velx * velx + vely * vely + velz * velz));
+          f[i][0] += delx * fpair + velx * fvisc;
+          f[i][1] += dely * fpair + vely * fvisc;
+          f[i][2] += delz * fpair + velz * fvisc;
+          drho[i] += jmass * delVdotDelR * wfd;
+          desph[i] += deltaE;
+          if (newton_pair || j < nlocal) {
+            f[j][0] -= delx * fpair + velx * fvisc;
+            f[j][1] -= dely * fpair + vely * fvisc;
+            f[j][2] -= delz * fpair + velz * fvisc;
+            desph[j] += deltaE;
+            drho[j] += imass * delVdotDelR * wfd;
+          }
+          if (evflag) ev_tally(i, j, nlocal, newton_pair, 0.0, 0.0, fpair, delx, dely, delz);
+        }
+      }
+    }
+    if (vflag_fdotr) virial_fdotr_compute();
+  }
+  void settings(int narg, char **arg) override
+  {
+    if (narg != 1 || (strcmp(arg[0], "lucy") != 0 && strcmp(arg[0], "wendland") != 0))
+      error->all(FLERR, "pair_style dcmdt/sph takes one argument: lucy or wendland");
+    wendland = strcmp(arg[0], "wendland") == 0;
+  }
+  void coeff(int narg, char **arg) override
+  {
+    if (narg != 6) error->all(FLERR, "pair_coeff I J rho0 c0 viscosity h for dcmdt/sph");
+    if (!allocated) allocate();
+    int ilo, ihi, jlo, jhi;
+    utils::bounds(FLERR, arg[0], 1, atom->ntypes, ilo, ihi, error);
+    utils::bounds(FLERR, arg[1], 1, atom->ntypes, jlo, jhi, error);
+    const double rho0_one = utils::numeric(FLERR, arg[2], false, lmp);
+    const double c0 = utils::numeric(FLERR, arg[3], false, lmp);
+    const double visc = utils::numeric(FLERR, arg[4], false, lmp);
+    const double h = utils::numeric(FLERR, arg[5], false, lmp);
+    for (int i = ilo; i <= ihi; i++) {
+      rho0[i] = rho0_one;
+      B[i] = c0 * c0 * rho0_one / 7.0;
+      for (int j = (jlo > i ? jlo : i); j <= jhi; j++) {
+        viscosity[i][j] = visc; cut[i][j] = h; setflag[i][j] = 1;
+      }
+    }
+  }
+  void init_style() override
+  {
+    if (domain->dimension != 3) error->all(FLERR, "pair dcmdt/sph is written for 3d only");
+    neighbor->add_request(this);
+  }
+  double init_one(int i, int j) override
+  {
+    if (setflag[i][j] == 0) error->all(FLERR, "pair_coeff for dcmdt/sph not set");
+    cut[j][i] = cut[i][j];
+    viscosity[j][i] = viscosity[i][j];
+    return cut[i][j];
+  }
+ private:
+  int wendland = 0;
+  double **cut = nullptr, **viscosity = nullptr;
+  double *rho0 = nullptr, *B = nullptr;
+  void allocate()
+  {
+    allocated = 1;
+    const int n = atom->ntypes + 1;
+    memory->create(setflag, n, n, "pair:setflag");
+    for (int i = 0; i < n; i++) for (int j = 0; j < n; j++) setflag[i][j] = 0;
+    memory->create(cutsq, n, n, "pair:cutsq");
+    memory->create(cut, n, n, "pair:cut");
+    memory->create(viscosity, n, n, "pair:viscosity");
+    memory->create(rho0, n, "pair:rho0");
+    memory->create(B, n, "pair:B");
+  }
+};
+
+}    // namespace
+
+Pair *dcmdt_create_sph(LAMMPS *lmp)
+{
+  return new PairDcmdtSph(lmp);
+}
