@@ -68,6 +68,12 @@ numerics:
     core_range_over_spacing: 0.0     # fluid-fluid core repulsion below this distance (0 = off;
                                      # measured in docs/engine.md section 7: it removes
                                      # coincident particles, not the clustering)
+    # kernel: lucy                   # (unset = lucy) the SPH package's: sph/rhosum's quartic
+                                     # density, Lucy's gradient; `wendland`: Wendland's C2 for
+                                     # both through the compiled plugin, which does not pair
+                                     # particles (docs/engine.md section 7; its Morris
+                                     # coefficients: a `wendland:` entry in the tables above,
+                                     # else calibrated automatically)
   paper:
     c0_m_s: 0.1
     density: summation               # sph/rhosum with h_density

@@ -27,6 +27,19 @@ definitions:
     properties:
       LOVIS: {type: number, exclusiveMinimum: 0}
       HIVIS: {type: number, exclusiveMinimum: 0}
+  # a calibrated table: per fluid (Lucy's kernel), and/or per kernel and fluid
+  per_fluid_or_kernel:
+    oneOf:
+      - {type: "null"}
+      - type: object
+        additionalProperties: false
+        minProperties: 1
+        dependentRequired: {LOVIS: [HIVIS], HIVIS: [LOVIS]}
+        properties:
+          LOVIS: {type: number, exclusiveMinimum: 0}
+          HIVIS: {type: number, exclusiveMinimum: 0}
+          lucy: {$ref: "#/definitions/per_fluid"}
+          wendland: {$ref: "#/definitions/per_fluid"}
   numerics_set:
     type: object
     additionalProperties: false
@@ -40,14 +53,8 @@ definitions:
       cfl: {type: number, exclusiveMinimum: 0, maximum: 0.5}
       dt_s: {type: number, exclusiveMinimum: 0, maximum: 0.01}
       hydrostatic_initial_density: {type: boolean}
-      morris_viscosity_pa_s:
-        oneOf:
-          - {type: "null"}
-          - {$ref: "#/definitions/per_fluid"}
-      morris_effective_pa_s:
-        oneOf:
-          - {type: "null"}
-          - {$ref: "#/definitions/per_fluid"}
+      morris_viscosity_pa_s: {$ref: "#/definitions/per_fluid_or_kernel"}
+      morris_effective_pa_s: {$ref: "#/definitions/per_fluid_or_kernel"}
       density_bound: {type: number, exclusiveMinimum: 0}
       core_range_over_spacing: {type: number, minimum: 0, maximum: 0.9}
       kernel: {enum: [lucy, wendland]}

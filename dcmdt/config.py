@@ -112,6 +112,20 @@ def validate_config(cfg: Mapping) -> None:
                           "stay independent of every probe")
 
 
+def _kernel_table(nset: Mapping, key: str) -> dict:
+    """The set's calibrated per-fluid table `key` for its kernel: the kernel's own entry
+    (`{wendland: {LOVIS: .., HIVIS: ..}}`), else the per-fluid entries, which are Lucy's (the
+    kernel every profile was calibrated with). Another kernel without an entry of its own has
+    none: its coefficient is calibrated on the Kolmogorov flow (cached)."""
+    table = nset.get(key) or {}
+    kernel = nset.get("kernel", "lucy")
+    if kernel in table:
+        return dict(table[kernel])
+    if kernel == "lucy":
+        return {f: v for f, v in table.items() if f in ("LOVIS", "HIVIS")}
+    return {}
+
+
 def _fluid_mass_factor(nset: Mapping, spacing: float) -> float:
     """NumericsParams.fluid_mass_factor: 1 for Lucy's scheme (validated with m = rho0 s^3; its
     quartic density kernel sums to 1.0064 rho0 on the starting lattice at 2.4 spacings, and its
@@ -469,9 +483,10 @@ def resolve(cfg: Mapping, for_run: bool = True) -> SimulationParams:
         viscosity=nset["viscosity"], fluid_spacing_m=spacing, h_m=h,
         h_density_m=nset.get("h_density_over_spacing", nset["h_over_spacing"]) * spacing,
         dt_s=dt, drive_refresh_steps=drive_every, monaghan_alpha=alpha,
-        morris_viscosity_pa_s=(nset.get("morris_viscosity_pa_s") or {}).get(fname, fluid.viscosity_pa_s),
-        morris_from_config=bool(nset.get("morris_viscosity_pa_s")),
-        morris_effective_pa_s=(nset.get("morris_effective_pa_s") or {}).get(fname),
+        morris_viscosity_pa_s=_kernel_table(nset, "morris_viscosity_pa_s").get(
+            fname, fluid.viscosity_pa_s),
+        morris_from_config=bool(_kernel_table(nset, "morris_viscosity_pa_s")),
+        morris_effective_pa_s=_kernel_table(nset, "morris_effective_pa_s").get(fname),
         hydrostatic_initial_density=nset["hydrostatic_initial_density"],
         density_bound=nset["density_bound"], wall_cutoff_m=rc, wall_soft_A_J=soft_A,
         wall_friction_gamma_kg_s=gamma,
