@@ -10,6 +10,8 @@ per rank). Slice means are interval-averaged from positions and smoothed over 1 
 segment 6's local contraction episode (relaxation start to the return to its neutral lumen).
 
     python benchmarks/flow_quick.py [--out DIR]     # DIR keeps the runs; a rerun reuses them
+    python benchmarks/flow_quick.py --set numerics.consistent.kernel=wendland --out DIR
+                                                    # the same checks with a config key changed
 
 Prints JSON: every check with its value, its bound and whether it holds, and the wall seconds
 of each run; exits 1 when a check fails. The checks (each an answer known independently of
@@ -47,9 +49,12 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from dcmdt.config import load_config, resolve  # noqa: E402
+from dcmdt.config import load_config, merge_overrides, resolve, set_override  # noqa: E402
 from dcmdt.metrics import slice_velocity_peaks  # noqa: E402
 from dcmdt.motility import schedule_for  # noqa: E402
+
+# `--set KEY=VALUE` items, passed to every run and used to resolve its parameters
+SETS: list[str] = []
 
 # name: (fluid, speed, seconds of wave simulated; None = the whole wave)
 CASES = {"LOVIS_slow": ("LOVIS", "slow", 48.0), "HIVIS_slow": ("HIVIS", "slow", 48.0),
@@ -65,7 +70,10 @@ def _cli(*args: str) -> None:
 
 
 def _params(speed: str):
-    return resolve(load_config("quick", {"run": {"speed": speed}}))
+    overrides = {"run": {"speed": speed}}
+    for item in SETS:
+        overrides = merge_overrides(overrides, set_override(item))
+    return resolve(load_config("quick", overrides))
 
 
 def _run(out: Path, name: str) -> float:
@@ -78,7 +86,8 @@ def _run(out: Path, name: str) -> float:
     t0 = time.perf_counter()
     _cli("simulate", "--quiet", "--out", str(d), "--profile", "quick", "--fluid", fluid,
          "--speed", speed, "--fill", "0.6", "--ranks", "2",
-         *(("--duration", f"{duration:g}") if duration else ()))
+         *(("--duration", f"{duration:g}") if duration else ()),
+         *(a for item in SETS for a in ("--set", item)))
     return round(time.perf_counter() - t0, 1)
 
 
@@ -177,7 +186,12 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=None,
                     help="directory of the runs (kept; complete runs are reused)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a config key for every run, as `dcmdt simulate --set`")
     args = ap.parse_args(argv)
+    SETS[:] = args.set
+    if SETS:                            # a bad key stops here, before any run
+        _params("slow")
     out = args.out or Path(tempfile.mkdtemp(prefix="flow_quick_runs_"))
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -188,7 +202,7 @@ def main(argv=None) -> int:
     check_health(out, c)
     check_scanner(out, c)
     failed = [r["check"] for r in c.rows if not r["ok"]]
-    print(json.dumps({"benchmark": "flow_quick", "runs_dir": str(out), "run_wall_s": wall,
+    print(json.dumps({"benchmark": "flow_quick", "sets": SETS, "runs_dir": str(out), "run_wall_s": wall,
                       "wall_s": round(time.perf_counter() - t0, 1), "checks": c.rows,
                       "failed": failed}, indent=1))
     return 1 if failed else 0
