@@ -8,6 +8,7 @@ density) and the effective viscosity.
 
     python benchmarks/viscosity_pressure.py --profile quick          # ~9 min on 2 cores
     python benchmarks/viscosity_pressure.py --compressions 0,0.01 --fluids HIVIS
+    python benchmarks/viscosity_pressure.py --kernel wendland   # numerics.consistent.kernel
 """
 from __future__ import annotations
 
@@ -24,9 +25,10 @@ from dcmdt.config import load_config, resolve  # noqa: E402
 from dcmdt.verification import kolmogorov_viscosity  # noqa: E402
 
 
-def one(job: tuple[str, str, float]) -> dict:
-    profile, fluid, compression = job
-    p = resolve(load_config(profile, {"run": {"fluid": fluid}}))
+def one(job: tuple[str, str, float, str]) -> dict:
+    profile, fluid, compression, kernel = job
+    p = resolve(load_config(profile, {"run": {"fluid": fluid},
+                                      "numerics": {"consistent": {"kernel": kernel}}}))
     r = kolmogorov_viscosity(p, compression=compression)
     return {"fluid": fluid, "compression": compression,
             "start_pressure_pa": round(r["start_pressure_pa"], 1),
@@ -62,12 +64,14 @@ def main() -> None:
     ap.add_argument("--fluids", default="LOVIS,HIVIS")
     ap.add_argument("--compressions", default="0,0.004,0.008,0.012,0.02",
                     help="number density above rho0 / m, fractions, comma-separated")
+    ap.add_argument("--kernel", default="lucy", choices=("lucy", "wendland"))
     args = ap.parse_args()
-    jobs = [(args.profile, f, float(x)) for f in args.fluids.split(",")
+    jobs = [(args.profile, f, float(x), args.kernel) for f in args.fluids.split(",")
             for x in args.compressions.split(",")]
     with ProcessPoolExecutor(2) as pool:
         results = list(pool.map(one, jobs))
     print(json.dumps({"benchmark": "viscosity_pressure", "profile": args.profile,
+                      "kernel": args.kernel,
                       "twin_hydrostatic_pressures": twin_pressures(args.profile),
                       "results": results}, indent=2))
 
