@@ -145,7 +145,7 @@ def map_metrics(velocity_cm_s: np.ndarray, roi: np.ndarray, voxel_m: float,
 
 
 def particle_metrics(position_m: np.ndarray, velocity_m_s: np.ndarray, density: np.ndarray,
-                     x_centre_m: float, thickness_m: float, h_m: float,
+                     x_centre_m: float, thickness_m: float, spacing_m: float, h_m: float,
                      particle_mass_kg: float) -> dict:
     """One instant of the twin at its own resolution, for the fluid in a slice: peak velocity
     (5 particles nearest the slice fluid's centroid; 4 fastest along the mean flow), flow rate
@@ -193,7 +193,8 @@ def twin_metrics(run_dir: str | Path, segments: tuple[int, ...] = (2, 6, 10),
         times.append(f.time_s)
         for seg, xc in xs.items():
             per_frame[seg].append(particle_metrics(f.position_m, f.velocity_m_s,
-                                                   f.density_kg_m3, xc, thickness_m, n.h_m,
+                                                   f.density_kg_m3, xc, thickness_m,
+                                                   n.fluid_spacing_m, n.h_m,
                                                    n.fluid_particle_mass_kg(p.fluid.rho0_kg_m3)))
             s, c = trajectory.slice_depth_and_count(f.position_m, xc, thickness_m)
             depth[seg].append(s)
