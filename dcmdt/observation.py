@@ -352,7 +352,10 @@ def observe_run(run_dir, protocol: Protocol) -> dict[int, dict[str, np.ndarray]]
     from . import trajectory
     p = trajectory.run_params(run_dir)
     xs = {seg: p.geometry.segment_centre_x_m(seg) for seg in protocol.segments}
-    return observe_frames(trajectory.frames(run_dir), protocol, xs, p.numerics.fluid_spacing_m,
+    # a particle's volume at rho0 is its SPH mass over rho0: spacing^3 for Lucy's scheme,
+    # that times the lattice-consistent mass factor for another kernel (config.NumericsParams)
+    side = p.numerics.fluid_spacing_m * p.numerics.fluid_mass_factor ** (1 / 3)
+    return observe_frames(trajectory.frames(run_dir), protocol, xs, side,
                           p.run.output_interval_s, available_s=p.run.duration_s,
                           kernel_h_m=p.numerics.h_m)
 

@@ -30,7 +30,10 @@ DEVIATIONS = [
     ("Particle clustering", "The SPH fluid clusters (Lucy's kernel is not positive definite in 3D: "
      "clusters of ~3 particles 1.5 spacings apart): most particles share a position with others "
      "(run.json clustered_particle_fraction); near-wall resolution and wall shear suffer "
-     "(docs/engine.md section 7)."),
+     "(docs/engine.md section 7). The option numerics.consistent.kernel: wendland (compiled "
+     "Wendland C2) halves the clustered fraction but turns the fluid solid under the "
+     "compression of its own weight (same section); the provenance table's kernel column says "
+     "which kernel made this report."),
     ("Viscosity under the fluid's weight", "The viscosities are calibrated in an uncompressed box. "
      "Compressed as the twin's fluid is by its weight (0.3-1.2 %), the same scheme acts as "
      "LOVIS 33-63 mPa s (target 26) and HIVIS 95-100 mPa s (85): the fluids' contrast is 1.6-2.9 "
@@ -281,6 +284,7 @@ def build(out_html: Path, result: dict, tss: pd.DataFrame, metric_dirs: dict, ru
                      "seed": m.get("seed"), "wall s": m.get("wall_seconds"),
                      "density dev.": m.get("max_density_deviation"),
                      "clustered": m.get("clustered_particle_fraction"),
+                     "kernel": m.get("parameters", {}).get("numerics", {}).get("kernel", "lucy"),
                      "code": (m.get("code_version") or "")[:12], "LAMMPS": m.get("lammps_version"),
                      "data noise seed": dm.get("provenance", {}).get("noise_seed")})
     parts.append(f"<h2>Provenance</h2><p>workflow config hash <code>{config_hash}</code>, "
