@@ -45,6 +45,7 @@ PLUGIN_DIR = Path(__file__).resolve().parent / "plugin"
 # the library's entry point (which registers both styles) and the two styles
 SOURCES = tuple(PLUGIN_DIR / n for n in ("dcmdt_plugin.cpp", "pair_dcmdt_drag.cpp",
                                          "pair_dcmdt_rhosum.cpp", "pair_dcmdt_sph.cpp"))
+HEADERS = (PLUGIN_DIR / "dcmdt_pair.h",)        # what the styles share (in the build's key)
 SWITCH = "DCMDT_COMPILED_STYLES"
 DRAG, DENSITY, MOMENTUM = "dcmdt/drag", "dcmdt/rhosum", "dcmdt/sph"
 STOCK = {"drag": "dpd/ext/tstat", "rhosum": "sph/rhosum", "sph": "sph/taitwater/morris"}
@@ -97,7 +98,7 @@ def library() -> tuple[Path | None, str]:
                                   timeout=60).stdout.splitlines()[:1]
     except (OSError, subprocess.SubprocessError) as exc:
         return None, f"the compiler {cxx} does not run: {exc}"
-    key = hashlib.sha256("\n".join([*(f.read_text() for f in SOURCES),
+    key = hashlib.sha256("\n".join([*(f.read_text() for f in SOURCES + HEADERS),
                                     lammps_env.lammps_version(), str(lammps_dir), *compiler,
                                     *FLAGS]).encode()).hexdigest()[:16]
     lib = cache_dir("plugin") / key / "libdcmdt.so"

@@ -15,14 +15,13 @@
    plugin (dcmdt_plugin.cpp) by dcmdt.lammps_plugin; compiled without contraction of
    multiply-adds for that reason. */
 
-#include "atom.h"
+#include "dcmdt_pair.h"
+
 #include "comm.h"
 #include "error.h"
 #include "force.h"
-#include "memory.h"
 #include "neigh_list.h"
 #include "neighbor.h"
-#include "pair.h"
 #include "utils.h"
 
 #include <cmath>
@@ -34,24 +33,13 @@ namespace {
 
 constexpr double TINY_DISTANCE = 1.0e-10;    // coincident pair: no direction, no force
 
-class PairDcmdtDrag : public Pair {
+class PairDcmdtDrag : public dcmdt::PairBase {
  public:
-  explicit PairDcmdtDrag(LAMMPS *lmp) : Pair(lmp)
+  explicit PairDcmdtDrag(LAMMPS *lmp) : PairBase(lmp)
   {
-    restartinfo = 0;       // the twin's input sets every pair style again after read_restart
-    single_enable = 0;
-    writedata = 0;
-  }
-
-  ~PairDcmdtDrag() override
-  {
-    if (allocated) {
-      memory->destroy(setflag);
-      memory->destroy(cutsq);
-      memory->destroy(cut);
-      memory->destroy(gamma_par);
-      memory->destroy(gamma_perp);
-    }
+    pair_table(&cut);
+    pair_table(&gamma_par);
+    pair_table(&gamma_perp);
   }
 
   void compute(int eflag, int vflag) override
@@ -169,19 +157,6 @@ class PairDcmdtDrag : public Pair {
   double **cut = nullptr;
   double **gamma_par = nullptr;
   double **gamma_perp = nullptr;
-
-  void allocate()
-  {
-    allocated = 1;
-    const int n = atom->ntypes + 1;
-    memory->create(setflag, n, n, "pair:setflag");
-    for (int i = 0; i < n; i++)
-      for (int j = 0; j < n; j++) setflag[i][j] = 0;
-    memory->create(cutsq, n, n, "pair:cutsq");
-    memory->create(cut, n, n, "pair:cut");
-    memory->create(gamma_par, n, n, "pair:gamma_par");
-    memory->create(gamma_perp, n, n, "pair:gamma_perp");
-  }
 };
 
 }    // namespace

@@ -18,15 +18,14 @@
    I I (the walls) has no self term: its rho is its fluid neighbours' share only (no force of
    the twin uses a wall's rho, and the twin reports the fluid's only). */
 
-#include "atom.h"
+#include "dcmdt_pair.h"
+
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
 #include "force.h"
-#include "memory.h"
 #include "neigh_list.h"
 #include "neighbor.h"
-#include "pair.h"
 #include "update.h"
 #include "utils.h"
 
@@ -37,19 +36,12 @@ using namespace LAMMPS_NS;
 
 namespace {
 
-class PairDcmdtRhosum : public Pair {
+class PairDcmdtRhosum : public dcmdt::PairBase {
  public:
-  explicit PairDcmdtRhosum(LAMMPS *lmp) : Pair(lmp)
+  explicit PairDcmdtRhosum(LAMMPS *lmp) : PairBase(lmp)
   {
-    restartinfo = 0; single_enable = 0; writedata = 0;
     comm_forward = 1; comm_reverse = 1;
-  }
-  ~PairDcmdtRhosum() override
-  {
-    if (allocated) {
-      memory->destroy(setflag); memory->destroy(cutsq); memory->destroy(cut);
-      memory->destroy(ih); memory->destroy(ihsq); memory->destroy(self);
-    }
+    pair_table(&cut); pair_table(&ih); pair_table(&ihsq); type_table(&self);
   }
   void compute(int eflag, int vflag) override
   {
@@ -170,19 +162,6 @@ class PairDcmdtRhosum : public Pair {
   int wendland = 0;
   double **cut = nullptr, **ih = nullptr, **ihsq = nullptr;
   double *self = nullptr;
-  void allocate()
-  {
-    allocated = 1;
-    const int n = atom->ntypes + 1;
-    memory->create(setflag, n, n, "pair:setflag");
-    for (int i = 0; i < n; i++) for (int j = 0; j < n; j++) setflag[i][j] = 0;
-    memory->create(cutsq, n, n, "pair:cutsq");
-    memory->create(cut, n, n, "pair:cut");
-    memory->create(ih, n, n, "pair:ih");
-    memory->create(ihsq, n, n, "pair:ihsq");
-    memory->create(self, n, "pair:self");
-    for (int i = 0; i < n; i++) self[i] = 0.0;
-  }
 };
 
 }    // namespace

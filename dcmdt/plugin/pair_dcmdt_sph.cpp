@@ -17,14 +17,13 @@
      Lucy      -105 * 12 / (16 pi) (h - r)^2 / h^7 = -25.0669... (h - r)^2 / h^7
      Wendland  -21 * 20 / (2 pi)   (h - r)^3 / h^8 = -66.8450... (h - r)^3 / h^8 */
 
-#include "atom.h"
+#include "dcmdt_pair.h"
+
 #include "domain.h"
 #include "error.h"
 #include "force.h"
-#include "memory.h"
 #include "neigh_list.h"
 #include "neighbor.h"
-#include "pair.h"
 #include "utils.h"
 
 #include <cmath>
@@ -34,20 +33,13 @@ using namespace LAMMPS_NS;
 
 namespace {
 
-class PairDcmdtSph : public Pair {
+class PairDcmdtSph : public dcmdt::PairBase {
  public:
-  explicit PairDcmdtSph(LAMMPS *lmp) : Pair(lmp)
+  explicit PairDcmdtSph(LAMMPS *lmp) : PairBase(lmp)
   {
     if ((atom->esph_flag != 1) || (atom->rho_flag != 1) || (atom->vest_flag != 1))
       error->all(FLERR, "pair dcmdt/sph needs atom_style sph's energy, density and vest");
-    restartinfo = 0; single_enable = 0; writedata = 0;
-  }
-  ~PairDcmdtSph() override
-  {
-    if (allocated) {
-      memory->destroy(setflag); memory->destroy(cutsq); memory->destroy(cut);
-      memory->destroy(rho0); memory->destroy(B); memory->destroy(viscosity);
-    }
+    pair_table(&cut); pair_table(&viscosity); type_table(&rho0); type_table(&B);
   }
   void compute(int eflag, int vflag) override
   {
@@ -163,18 +155,6 @@ class PairDcmdtSph : public Pair {
   int wendland = 0;
   double **cut = nullptr, **viscosity = nullptr;
   double *rho0 = nullptr, *B = nullptr;
-  void allocate()
-  {
-    allocated = 1;
-    const int n = atom->ntypes + 1;
-    memory->create(setflag, n, n, "pair:setflag");
-    for (int i = 0; i < n; i++) for (int j = 0; j < n; j++) setflag[i][j] = 0;
-    memory->create(cutsq, n, n, "pair:cutsq");
-    memory->create(cut, n, n, "pair:cut");
-    memory->create(viscosity, n, n, "pair:viscosity");
-    memory->create(rho0, n, "pair:rho0");
-    memory->create(B, n, "pair:B");
-  }
 };
 
 }    // namespace
