@@ -12,6 +12,8 @@ segment 6's local contraction episode (relaxation start to the return to its neu
     python benchmarks/flow_quick.py [--out DIR]     # DIR keeps the runs; a rerun reuses them
     python benchmarks/flow_quick.py --set numerics.consistent.kernel=wendland --out DIR
                                                     # the same checks with a config key changed
+    python benchmarks/flow_quick.py --seeds 3 --out DIR
+                                # HIVIS against LOVIS on 3-seed ensembles (4 more slow runs)
 
 Prints JSON: every check with its value, its bound and whether it holds, and the wall seconds
 of each run; exits 1 when a check fails. The checks (each an answer known independently of
@@ -19,7 +21,11 @@ the twin: the paper's reported range and ordering, the wave's own schedule, the 
 noise model):
 - LOVIS/slow, segment 6: antegrade (> 0.1 cm/s) while it relaxes, before its contraction
   starts; backflow between -5 and -0.2 cm/s once it contracts (issue 2, item 5);
-- HIVIS damps the backflow (|HIVIS| < |LOVIS|, slow wave); the fast wave's is stronger;
+- HIVIS damps the backflow (|HIVIS| < |LOVIS|, slow wave); the fast wave's is stronger. The
+  two fluids' peaks differ by less than one run's chaotic spread (single-run peaks move by up
+  to 10 % with the seed of the perturbed start, docs/engine.md 6c): `--seeds N` compares them
+  on N-seed ensembles (`run.seed` + 0 … N − 1), mean and standard error, and the check is
+  then on the means;
 - every segment whose relaxation and contraction fall within the run (slow, 48 s: 1 to 7;
   fast: all ten) reaches the targets -0.2 and +0.6 within 0.05;
 - every run healthy: complete, no leaked or lost particle, 99.9th-percentile density
@@ -55,6 +61,8 @@ from dcmdt.motility import schedule_for  # noqa: E402
 
 # `--set KEY=VALUE` items, passed to every run and used to resolve its parameters
 SETS: list[str] = []
+# runs per fluid for the HIVIS-against-LOVIS check (--seeds): seed offsets 0 .. SEEDS - 1
+SEEDS = 1
 
 # name: (fluid, speed, seconds of wave simulated; None = the whole wave)
 CASES = {"LOVIS_slow": ("LOVIS", "slow", 48.0), "HIVIS_slow": ("HIVIS", "slow", 48.0),
@@ -76,18 +84,24 @@ def _params(speed: str):
     return resolve(load_config("quick", overrides))
 
 
-def _run(out: Path, name: str) -> float:
-    """The case's run in out/<name> (reused when complete); its wall seconds (0 if reused)."""
+def _seed_dir(out: Path, name: str, k: int) -> Path:
+    return out / (name if k == 0 else f"{name}_seed{k}")
+
+
+def _run(out: Path, name: str, k: int = 0) -> float:
+    """The case's run in out/<name> (reused when complete), or with the run seed + k in
+    out/<name>_seed<k>; its wall seconds (0 if reused)."""
     fluid, speed, duration = CASES[name]
-    d = out / name
+    d = _seed_dir(out, name, k)
     meta = d / "run.json"
+    seed = ("--set", f"run.seed={_params(speed).run.seed + k}") if k else ()
     if meta.exists() and json.loads(meta.read_text()).get("status") == "complete":
         return 0.0
     t0 = time.perf_counter()
     _cli("simulate", "--quiet", "--out", str(d), "--profile", "quick", "--fluid", fluid,
          "--speed", speed, "--fill", "0.6", "--ranks", "2",
          *(("--duration", f"{duration:g}") if duration else ()),
-         *(a for item in SETS for a in ("--set", item)))
+         *(a for item in SETS for a in ("--set", item)), *seed)
     return round(time.perf_counter() - t0, 1)
 
 
@@ -99,8 +113,15 @@ class Checks:
         self.rows.append({"check": name, "value": value, "bound": bound, "ok": bool(ok)})
 
 
-def _segment6(out: Path, name: str) -> dict:
-    return slice_velocity_peaks(out / name, _params(CASES[name][1]), segments=(6,))
+def _segment6(out: Path, name: str, k: int = 0) -> dict:
+    return slice_velocity_peaks(_seed_dir(out, name, k), _params(CASES[name][1]), segments=(6,))
+
+
+def _ensemble(out: Path, name: str) -> tuple[float, float, list[float]]:
+    """Mean, standard error and values of segment 6's backflow peak over the seeds."""
+    vals = [_segment6(out, name, k)["segment_6_peak_backflow_cm_s"] for k in range(SEEDS)]
+    se = float(np.std(vals, ddof=1) / np.sqrt(len(vals))) if len(vals) > 1 else float("nan")
+    return float(np.mean(vals)), se, vals
 
 
 def check_peaks(out: Path, c: Checks) -> None:
@@ -118,8 +139,17 @@ def check_peaks(out: Path, c: Checks) -> None:
     c.add("  ... at (s), once it contracts", t, f"> {ev['contract_start_s']:.2f}",
           t > ev["contract_start_s"])
     h = hivis["segment_6_peak_backflow_cm_s"]
-    c.add("slow HIVIS seg 6 peak backflow (cm/s): damped", h, f"|.| < {abs(b):.3f} (LOVIS)",
-          abs(h) < abs(b))
+    if SEEDS == 1:
+        c.add("slow HIVIS seg 6 peak backflow (cm/s): damped", h, f"|.| < {abs(b):.3f} (LOVIS)",
+              abs(h) < abs(b))
+    else:
+        (ml, sl, vl), (mh, sh, vh) = _ensemble(out, "LOVIS_slow"), _ensemble(out, "HIVIS_slow")
+        z = (abs(ml) - abs(mh)) / float(np.hypot(sl, sh))
+        c.add(f"slow seg 6 peak backflow, {SEEDS}-seed means (cm/s): LOVIS", round(ml, 4),
+              f"runs {[round(v, 3) for v in vl]}, SE {sl:.3f}", True)
+        c.add(f"slow HIVIS seg 6 peak backflow, {SEEDS}-seed mean (cm/s): damped", round(mh, 4),
+              f"|.| < {abs(ml):.3f} (LOVIS's mean); runs {[round(v, 3) for v in vh]}, SE "
+              f"{sh:.3f}; LOVIS - HIVIS = {z:.1f} SE", abs(mh) < abs(ml))
     f = fast["segment_6_peak_backflow_cm_s"]
     c.add("fast LOVIS seg 6 peak backflow (cm/s): stronger", f, f"|.| > {abs(b):.3f} (slow)",
           abs(f) > abs(b))
@@ -188,7 +218,13 @@ def main(argv=None) -> int:
                     help="directory of the runs (kept; complete runs are reused)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="a config key for every run, as `dcmdt simulate --set`")
+    ap.add_argument("--seeds", type=int, default=1,
+                    help="runs per fluid (slow wave) for the HIVIS-against-LOVIS check")
     args = ap.parse_args(argv)
+    global SEEDS
+    if args.seeds < 1:
+        ap.error(f"argument --seeds has value {args.seeds}; allowed: an integer >= 1")
+    SEEDS = args.seeds
     SETS[:] = args.set
     if SETS:                            # a bad key stops here, before any run
         _params("slow")
@@ -196,13 +232,17 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     wall = {name: _run(out, name) for name in CASES}
+    for k in range(1, SEEDS):
+        for name in ("LOVIS_slow", "HIVIS_slow"):
+            wall[f"{name}_seed{k}"] = _run(out, name, k)
     c = Checks()
     check_peaks(out, c)
     check_schedule(out, c)
     check_health(out, c)
     check_scanner(out, c)
     failed = [r["check"] for r in c.rows if not r["ok"]]
-    print(json.dumps({"benchmark": "flow_quick", "sets": SETS, "runs_dir": str(out), "run_wall_s": wall,
+    print(json.dumps({"benchmark": "flow_quick", "sets": SETS, "seeds": SEEDS,
+                      "runs_dir": str(out), "run_wall_s": wall,
                       "wall_s": round(time.perf_counter() - t0, 1), "checks": c.rows,
                       "failed": failed}, indent=1))
     return 1 if failed else 0
