@@ -19,7 +19,7 @@ all.
   stock style: positive definite in 3D, so the pressure force does not pair particles,
   docs/engine.md 7).
 
-Both are compiled once per LAMMPS build into one library, against the headers the `lammps`
+All are compiled once per LAMMPS build into one library, against the headers the `lammps`
 wheel ships, into ~/.cache/dcmdt/plugin/ (or $XDG_CACHE_HOME), and loaded with `plugin load`.
 Without a C++ compiler, or if the build fails, the twin uses the stock styles and says why in
 run.json (`wall_drag`, `density_summation`, `fluid_momentum`): the same physics, slower, and
@@ -42,7 +42,7 @@ from pathlib import Path
 from . import cache_dir, lammps_env
 
 PLUGIN_DIR = Path(__file__).resolve().parent / "plugin"
-# the library's entry point (which registers both styles) and the two styles
+# the library's entry point (which registers the styles) and the three styles
 SOURCES = tuple(PLUGIN_DIR / n for n in ("dcmdt_plugin.cpp", "pair_dcmdt_drag.cpp",
                                          "pair_dcmdt_rhosum.cpp", "pair_dcmdt_sph.cpp"))
 HEADERS = (PLUGIN_DIR / "dcmdt_pair.h",)        # what the styles share (in the build's key)
