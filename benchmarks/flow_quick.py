@@ -55,7 +55,8 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from dcmdt.config import load_config, merge_overrides, resolve, set_override  # noqa: E402
+from dcmdt.config import (ConfigError, load_config, merge_overrides, resolve,  # noqa: E402
+                          set_override)
 from dcmdt.metrics import slice_velocity_peaks  # noqa: E402
 from dcmdt.motility import schedule_for  # noqa: E402
 
@@ -226,8 +227,10 @@ def main(argv=None) -> int:
         ap.error(f"argument --seeds has value {args.seeds}; allowed: an integer >= 1")
     SEEDS = args.seeds
     SETS[:] = args.set
-    if SETS:                            # a bad key stops here, before any run
+    try:                                # a bad --set stops here, before any run
         _params("slow")
+    except ConfigError as exc:
+        ap.error(str(exc))
     out = args.out or Path(tempfile.mkdtemp(prefix="flow_quick_runs_"))
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
