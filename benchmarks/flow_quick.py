@@ -4,7 +4,7 @@ that need the quick profile's long waves, run as a benchmark since the test suit
 
 LOVIS/slow and HIVIS/slow up to the end of segment 6's local contraction episode (48 s of
 wave: the slice whose peaks are read, released at 47.1 s), and LOVIS/fast over its whole wave
-(36 s), fill 0.6, each run once on 2 ranks (about 3 + 3 + 2.5 min on 2 cores at ~300 steps/s
+(36 s), fill 0.6, each run on 2 ranks (about 3 + 3 + 2.5 min on 2 cores at ~300 steps/s
 per rank). Slice means are interval-averaged from positions and smoothed over 1 s
 (`dcmdt.metrics`), so that particle noise does not decide a peak; the peaks are those of
 segment 6's local contraction episode (relaxation start to the return to its neutral lumen).
@@ -12,8 +12,8 @@ segment 6's local contraction episode (relaxation start to the return to its neu
     python benchmarks/flow_quick.py [--out DIR]     # DIR keeps the runs; a rerun reuses them
     python benchmarks/flow_quick.py --set numerics.consistent.kernel=wendland --out DIR
                                                     # the same checks with a config key changed
-    python benchmarks/flow_quick.py --seeds 3 --out DIR
-                                # HIVIS against LOVIS on 3-seed ensembles (4 more slow runs)
+    python benchmarks/flow_quick.py --seeds 1 --out DIR
+                                # single runs only (the HIVIS check then on one pair of runs)
 
 Prints JSON: every check with its value, its bound and whether it holds, and the wall seconds
 of each run; exits 1 when a check fails. The checks (each an answer known independently of
@@ -23,9 +23,9 @@ noise model):
   starts; backflow between -5 and -0.2 cm/s once it contracts (issue 2, item 5);
 - HIVIS damps the backflow (|HIVIS| < |LOVIS|, slow wave); the fast wave's is stronger. The
   two fluids' peaks differ by less than one run's chaotic spread (single-run peaks move by up
-  to 10 % with the seed of the perturbed start, docs/engine.md 6c): `--seeds N` compares them
-  on N-seed ensembles (`run.seed` + 0 … N − 1), mean and standard error, and the check is
-  then on the means;
+  to 10 % with the seed of the perturbed start, docs/engine.md 6c), so the check compares
+  them on `--seeds N`-seed ensembles (default 3: `run.seed` + 0, 1, 2, four more slow runs),
+  mean and standard error, and holds on the means;
 - every segment whose relaxation and contraction fall within the run (slow, 48 s: 1 to 7;
   fast: all ten) reaches the targets -0.2 and +0.6 within 0.05;
 - every run healthy: complete, no leaked or lost particle, 99.9th-percentile density
@@ -63,7 +63,7 @@ from dcmdt.motility import schedule_for  # noqa: E402
 # `--set KEY=VALUE` items, passed to every run and used to resolve its parameters
 SETS: list[str] = []
 # runs per fluid for the HIVIS-against-LOVIS check (--seeds): seed offsets 0 .. SEEDS - 1
-SEEDS = 1
+SEEDS = 3
 
 # name: (fluid, speed, seconds of wave simulated; None = the whole wave)
 CASES = {"LOVIS_slow": ("LOVIS", "slow", 48.0), "HIVIS_slow": ("HIVIS", "slow", 48.0),
@@ -219,7 +219,7 @@ def main(argv=None) -> int:
                     help="directory of the runs (kept; complete runs are reused)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="a config key for every run, as `dcmdt simulate --set`")
-    ap.add_argument("--seeds", type=int, default=1,
+    ap.add_argument("--seeds", type=int, default=3,
                     help="runs per fluid (slow wave) for the HIVIS-against-LOVIS check")
     args = ap.parse_args(argv)
     global SEEDS
