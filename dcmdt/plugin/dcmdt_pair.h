@@ -2,7 +2,8 @@
    pair_dcmdt_sph.cpp): no restart, single() or data-file support (the twin's input sets every
    pair style again after read_restart), and the per-type tables a LAMMPS pair style keeps:
    setflag and cutsq, plus the style's own type-pair (n x n) and per-type (n) tables, registered
-   in its constructor, allocated at the first pair_coeff and released with the style. */
+   in its constructor, allocated at the first pair_coeff and released by its destructor's
+   release() (while the style's members still live). */
 
 #pragma once
 
@@ -22,16 +23,17 @@ class PairBase : public LAMMPS_NS::Pair {
     single_enable = 0;
     writedata = 0;
   }
-  ~PairBase() override
+ protected:
+  // every table, once; a style's destructor calls it (its tables are its members)
+  void release()
   {
     if (!allocated) return;
+    allocated = 0;
     memory->destroy(setflag);
     memory->destroy(cutsq);
     for (double ***t : pair_tables) memory->destroy(*t);
     for (double **t : type_tables) memory->destroy(*t);
   }
-
- protected:
   // a type-pair table (indexed [i][j], 1 <= i, j <= ntypes) and a per-type one ([i])
   void pair_table(double ***t) { pair_tables.push_back(t); }
   void type_table(double **t) { type_tables.push_back(t); }

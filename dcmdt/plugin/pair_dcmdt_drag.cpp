@@ -41,6 +41,7 @@ class PairDcmdtDrag : public dcmdt::PairBase {
     pair_table(&gamma_par);
     pair_table(&gamma_perp);
   }
+  ~PairDcmdtDrag() override { release(); }
 
   void compute(int eflag, int vflag) override
   {

@@ -43,6 +43,7 @@ class PairDcmdtRhosum : public dcmdt::PairBase {
     comm_forward = 1; comm_reverse = 1;
     pair_table(&cut); pair_table(&ih); pair_table(&ihsq); type_table(&self);
   }
+  ~PairDcmdtRhosum() override { release(); }
   void compute(int eflag, int vflag) override
   {
     ev_init(eflag, vflag);

@@ -41,6 +41,7 @@ class PairDcmdtSph : public dcmdt::PairBase {
       error->all(FLERR, "pair dcmdt/sph needs atom_style sph's energy, density and vest");
     pair_table(&cut); pair_table(&viscosity); type_table(&rho0); type_table(&B);
   }
+  ~PairDcmdtSph() override { release(); }
   void compute(int eflag, int vflag) override
   {
     ev_init(eflag, vflag);
