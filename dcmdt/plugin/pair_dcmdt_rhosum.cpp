@@ -8,9 +8,10 @@
      quartic   W(r, h) = 2.1541870227 (1 - r^2/h^2)^4 / h^3 (the kernel and the arithmetic of
                sph/rhosum in 3d), or
      wendland  W(r, h) = 21/(2 pi h^3) (1 - q)^4 (1 + 4q), q = r/h (Wendland's C2 function,
-               positive definite in 3D; with dcmdt/sph's `wendland` gradient, docs/engine.md 7). The stock style
-   asks for a full list, so it visits every pair twice, and LAMMPS builds that full list
-   beside the half list the twin's other pair styles share. Here each pair is visited once and both sums are updated;
+               positive definite in 3D; with dcmdt/sph's `wendland` gradient, docs/engine.md 7).
+   The stock style asks for a full list, so it visits every pair twice, and LAMMPS builds that
+   full list beside the half list the twin's other pair styles share. Here each pair is visited
+   once and both sums are updated;
    the ghosts' shares are summed onto their owners by reverse communication, then rho is sent
    forward to the ghosts as by the stock style. The sums run in another order, so densities
    differ from the stock style's in their last bits (within 1e-15 relative,
