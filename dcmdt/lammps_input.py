@@ -142,11 +142,7 @@ def pair_section(p: SimulationParams) -> list[str]:
     rhosum = lammps_plugin.DENSITY if lammps_plugin.compiled("rhosum") else "sph/rhosum"
     sph_style = "sph/taitwater/morris" if n.viscosity == "morris" else "sph/taitwater"
     if n.kernel != "lucy":   # config.resolve allows it with Morris and summation only
-        lib, why = lammps_plugin.library()
-        if lib is None:
-            raise RuntimeError(f"numerics kernel {n.kernel!r} needs the compiled dcmdt plugin, "
-                               f"which is not available: {why}; use kernel 'lucy' (the stock "
-                               "SPH styles) or make a C++ compiler available")
+        lammps_plugin.require(n.kernel)
         rhosum, sph_style = lammps_plugin.DENSITY, lammps_plugin.MOMENTUM
         styles += [f"{rhosum} 1 {n.kernel}", f"{sph_style} {n.kernel}"]
     else:

@@ -132,6 +132,16 @@ def compiled(name: str) -> bool:
     return name in wanted() and library()[0] is not None
 
 
+def require(kernel: str) -> None:
+    """A kernel other than Lucy's exists in the plugin only: without it, stop (ValueError) with
+    the reason, before anything is written."""
+    lib, why = library()
+    if kernel != "lucy" and lib is None:
+        raise ValueError(f"numerics kernel {kernel!r} needs the compiled dcmdt plugin, which is "
+                         f"not available: {why}; use kernel 'lucy' (the stock SPH styles) or "
+                         "make a C++ compiler available")
+
+
 def choice(kernel: str = "lucy", viscosity: str = "morris") -> dict[str, str]:
     """Which style computes the drag, the density and the fluid momentum, and why (run.json's
     `wall_drag`, `density_summation`, `fluid_momentum`)."""

@@ -196,7 +196,10 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
              quiet: bool = False) -> dict:
     """Run (or resume) the simulation described by `p` into `out`; returns run.json."""
     prev = check_output_directory(out, cfg, resume)
-    lammps_plugin.wanted()    # a bad DCMDT_COMPILED_STYLES stops here, before anything is written
+    # a bad DCMDT_COMPILED_STYLES, or a kernel without its plugin, stops here, before anything
+    # is written
+    lammps_plugin.wanted()
+    lammps_plugin.require(p.numerics.kernel)
     out.mkdir(parents=True, exist_ok=True)
     for sub in ("frames", "ovito", "checkpoints"):
         (out / sub).mkdir(exist_ok=True)

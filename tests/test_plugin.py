@@ -77,6 +77,15 @@ def test_without_compiler_or_cache_the_stock_style_is_used_and_why(fresh_choice,
     p = resolve(load_config("test"))
     style = pair_section(p)[0]
     assert " dpd/ext/tstat 0.0 0.0 " in style and " sph/rhosum 1 " in style, style
+    # Wendland's kernel has no stock style: the run stops before anything is written
+    lammps_plugin.require("lucy")
+    with pytest.raises(ValueError, match="needs the compiled dcmdt plugin"):
+        lammps_plugin.require("wendland")
+    out = tmp_path / "run"
+    proc = run_cli("simulate", "--profile", "test", "--set", "numerics.consistent.kernel=wendland",
+                   "--out", str(out), check=False)
+    assert proc.returncode == 2 and "needs the compiled dcmdt plugin" in proc.stderr, proc.stderr
+    assert not out.exists()
 
 
 @pytest.mark.parametrize("value", ["0", "drag,paddle", "rhosum,"])
