@@ -5,7 +5,8 @@ that need the quick profile's long waves, run as a benchmark since the test suit
 LOVIS/slow and HIVIS/slow up to the end of segment 6's local contraction episode (48 s of
 wave: the slice whose peaks are read, released at 47.1 s), and LOVIS/fast over its whole wave
 (36 s), fill 0.6, each run on 2 ranks (about 3 + 3 + 2.5 min on 2 cores at ~300 steps/s
-per rank). Slice means are interval-averaged from positions and smoothed over 1 s
+per rank), and two more seeds of each slow case for the HIVIS check (below; 28 min in all on
+2026-12-21, on a machine whose speed varied 1.8x). Slice means are interval-averaged from positions and smoothed over 1 s
 (`dcmdt.metrics`), so that particle noise does not decide a peak; the peaks are those of
 segment 6's local contraction episode (relaxation start to the return to its neutral lumen).
 
