@@ -126,7 +126,7 @@ def _kernel_table(nset: Mapping, key: str) -> dict:
     return {}
 
 
-def _fluid_mass_factor(nset: Mapping, spacing: float) -> float:
+def _fluid_mass_factor(nset: Mapping) -> float:
     """NumericsParams.fluid_mass_factor: 1 for Lucy's scheme (validated with m = rho0 s^3; its
     quartic density kernel sums to 1.0064 rho0 on the starting lattice at 2.4 spacings, and its
     clustering relaxes that); 1 / (the kernel's lattice density) for another: Wendland's sums
@@ -495,7 +495,7 @@ def resolve(cfg: Mapping, for_run: bool = True) -> SimulationParams:
         settle_damping_per_s=cfg["numerics"]["settle_damping_kg_s_per_kg"],
         neighbor_skin_m=cfg["numerics"]["neighbor_skin_over_h"] * h,
         kernel=nset.get("kernel", "lucy"),
-        fluid_mass_factor=_fluid_mass_factor(nset, spacing))
+        fluid_mass_factor=_fluid_mass_factor(nset))
     if numerics.kernel != "lucy" and (numerics.viscosity != "morris"
                                       or numerics.density != "summation"):
         raise ConfigError(
