@@ -44,6 +44,10 @@ from .effects import effect_override
 from .jsonio import write_json
 
 OBSERVABLES = ("mean_velocity_cm_s", "wetted_area_cm2", "bottom_wall_shear_rate_s")
+# A calibration point stopped by the density bound is run again, with every other point of the
+# calibration, at this many times the numerics' speed of sound (the stop's remedy; doubling c0
+# moves the validation metrics by <= 5 %, docs/engine.md 6c, and costs ~1.8x per run)
+STIFFEN_C0 = 2.0
 PHASES = ("before", "during", "after")          # local contraction of the slice's segment
 
 
@@ -280,21 +284,27 @@ class Simulator:
         p = resolve(cfg)
         self.eta_newtonian = p.fluid.viscosity_pa_s
         self.segments = p.geometry.segments
+        self.numerics_set, self.c0_m_s = p.numerics.name, p.numerics.c0_m_s
         self.runs: list[str] = []          # simulated by this call
         self.used: set[str] = set()        # every run the verdict rests on
 
-    def config(self, effects: list[str], seed: int) -> dict:
+    def config(self, effects: list[str], seed: int, numerics: dict | None = None) -> dict:
+        """The config of a run with these effects at this seed; `numerics`: an override of the
+        numerics set's keys (the calibration's stiffened c0)."""
         over = merge_overrides(self.base_overrides, {"run": {"seed": int(seed)}})
         for item in effects:
             over = merge_overrides(over, effect_override(item))
+        if numerics:
+            over = merge_overrides(over, {"numerics": {self.numerics_set: numerics}})
         cfg = load_config(self.profile, over)
         resolve(cfg)
         return cfg
 
-    def run(self, named: dict[str, tuple[list[str], int]]) -> dict[str, Path]:
+    def run(self, named: dict[str, tuple[list[str], int]],
+            numerics: dict | None = None) -> dict[str, Path]:
         """Run every named (effects, seed); configs are validated before any run starts."""
         from .runner import ensure_run
-        cfgs = {name: self.config(eff, seed) for name, (eff, seed) in named.items()}
+        cfgs = {name: self.config(eff, seed, numerics) for name, (eff, seed) in named.items()}
 
         def one(name: str) -> Path:
             out = self.runs_dir / name
@@ -759,6 +769,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                      dc["signature_snr_min"], deattenuate)
     effect = sel["effect"]
     calibration = []
+    stiffened = None                    # the calibration's stiffer numerics, where it took them
     after_twin = {st.name: st.base for st in states}
     theta = 0.0
     # The calibration's seeds: an effect whose signal in the data is weak against the twin's
@@ -785,24 +796,32 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
             calibration.append({"theta": theta, "chi2": sel["scores"][effect]["chi2"],
                                 "source": "linear estimate (named only: no calibration run)"})
         else:
-            def real(th: float) -> tuple[float, dict]:
+            stiff: dict = {}           # numerics override of the calibration's runs (STIFFEN_C0)
+            stiff_tag = ""
+            def runs_at(th: float) -> dict:
+                """The point's runs (condition -> runs, one per seed) at the calibration's
+                numerics; raises SimulationUnstable."""
+                obs = {}
+                tag = f"calibrate_{effect}_{th:+.5f}" + stiff_tag
+                for st in states:
+                    named = {n: (c.effects(th, st.sim.eta_newtonian, gamma_ref,
+                                           st.sim.segments), seed)
+                             for n, seed in _at_pair_seeds(tag, st.pair_seeds, 0,
+                                                           seeds_k).items()}
+                    dirs = st.sim.run(named, stiff)
+                    obs[st.name] = [observe_twin(dirs[n], st.protocol) for n in named]
+                return obs
+
+            def real(th: float) -> tuple[float, dict, Exception | None]:
                 """chi2 of real runs at th (one per seed); an unstable run (e.g. an occlusion
                 the membrane cannot hold) is recorded and scores infinity."""
-                obs = {}
-                tag = f"calibrate_{effect}_{th:+.5f}"
                 try:
-                    for st in states:
-                        named = {n: (c.effects(th, st.sim.eta_newtonian, gamma_ref,
-                                               st.sim.segments), seed)
-                                 for n, seed in _at_pair_seeds(tag, st.pair_seeds, 0,
-                                                               seeds_k).items()}
-                        dirs = st.sim.run(named)
-                        obs[st.name] = [observe_twin(dirs[n], st.protocol) for n in named]
+                    obs = runs_at(th)
                 except SimulationUnstable as exc:
                     calibration.append({"theta": round(th, 5), "chi2": None,
                                         "source": f"simulator: unstable ({exc})"})
-                    return math.inf, {}
-                return chi2_of(obs), obs
+                    return math.inf, {}, exc
+                return chi2_of(obs), obs, None
 
             def chi2_of(obs: dict) -> float:
                 """chi2 of the mean of a point's runs (condition -> runs, one per seed) on the
@@ -827,18 +846,50 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
             source += f"s at {seeds_k} seeds)" if seeds_k > 1 else ")"
             chi_probe = chi2_of(probe_obs)
             calibration.append({"theta": probe, "chi2": round(chi_probe, 3), "source": source})
-            chi1, obs1 = real(theta)
+            twin_probe = (chi_probe, probe_obs)
+            chi1, obs1, exc = real(theta)
+            if exc is not None and exc.cause == "density" and STIFFEN_C0 > 1:
+                # A compressing effect (a tilt that fills the lumen's low end to the membrane)
+                # can take the weakly compressible fluid past its density bound where the
+                # truth held: the stop's own remedy, a stiffer fluid, for every point of the
+                # calibration at the same seeds, so that they differ by the effect alone
+                # (measured: the tilt 10 deg case's estimate 8.74 stopped at 5.2 % with c0 =
+                # 5 m/s and the calibration ended at the stable 6.84; docs/discovery.md)
+                stiff = {"c0_m_s": STIFFEN_C0 * states[0].sim.c0_m_s}
+                stiff_tag = f"_c0_{stiff['c0_m_s']:g}"
+                stiffened = {"c0_m_s": stiff["c0_m_s"], "factor": STIFFEN_C0,
+                             "reason": str(exc)}
+                log(f"dcmdt discover: the calibration of {effect} goes on at c0 = "
+                    f"{stiff['c0_m_s']:g} m/s ({STIFFEN_C0:g} x) for every point: {exc}")
+                # the no-effect point at those numerics is the "before" twin: the gap the
+                # verdict shows closing is the effect's alone, not the numerics'
+                chi0_stiff, obs0, exc_0 = real(0.0)
+                chi_probe, probe_obs, exc_p = (real(probe) if exc_0 is None
+                                               else (math.inf, {}, exc_0))
+                if exc_p is None:
+                    for th_, chi_ in ((0.0, chi0_stiff), (probe, chi_probe)):
+                        calibration.append({"theta": th_, "chi2": round(chi_, 3), "source":
+                                            f"simulator (c0 {stiff['c0_m_s']:g} m/s)"})
+                    before_twin = {k: _mean_observed(v) for k, v in obs0.items()}
+                    chi1, obs1, exc = real(theta)
+                else:                           # no stable start at the stiffer numerics
+                    stiff, stiff_tag, stiffened["abandoned"] = {}, "", str(exc_p)
+                    chi_probe, probe_obs = twin_probe
             if not math.isfinite(chi1):            # halfway back towards the stable probe
                 theta = 0.5 * (theta + probe)
-                chi1, obs1 = real(theta)
+                chi1, obs1, _ = real(theta)
             calibration.append({"theta": theta, "chi2": round(chi1, 3) if math.isfinite(chi1)
-                                else None, "source": "simulator"})
+                                else None, "source": "simulator" + (
+                                    f" (c0 {stiff['c0_m_s']:g} m/s)" if stiff else "")})
             best = min([(chi1, theta, obs1), (chi_probe, probe, probe_obs)], key=lambda b: b[0])
             if dc["calibration_runs"] >= 2:
                 # theta = 0: with one seed, the mean chi2 of the single runs without the effect
                 # (the baseline and the replicates), like the single runs at theta and the
-                # probe; with several, the chi2 of the mean of the no-effect runs of the seeds
-                if seeds_k == 1:
+                # probe; with several, the chi2 of the mean of the no-effect runs of the seeds;
+                # at stiffened numerics, the no-effect runs of the seeds at those numerics
+                if stiff:
+                    chi0 = chi0_stiff
+                elif seeds_k == 1:
                     chi0 = float(np.mean([chi2_of({st.name: [([st.base] + st.reps)[j]]
                                                    for st in states})
                                           for j in range(1 + len(states[0].reps))]))
@@ -852,7 +903,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                     # the probe -0.25, the same seeds: chi2 86 against 57)
                     tol = 0.05 * max(abs(theta), abs(probe))
                     if t2 is not None and abs(t2 - theta) > tol and abs(t2 - probe) > tol:
-                        chi2_, obs2 = real(t2)
+                        chi2_, obs2, _ = real(t2)
                         calibration.append({"theta": round(t2, 5), "chi2": round(chi2_, 3)
                                             if math.isfinite(chi2_) else None,
                                             "source": "simulator (parabola)"})
@@ -917,7 +968,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         "confounded_with": sel["confounded_with"], "warning": warning,
         "signature_cosine": sel["signature_cosine"], "mirrored_signatures": mirrored,
         "library": list(cands),
-        "calibration": calibration,
+        "calibration": calibration, "calibration_numerics": stiffened,
         "calibrated": effect != "none" and (cands[effect].scanner or calibrate),
         "effect_signal_to_noise": round(effect_snr, 3) if effect_snr is not None else None,
         "calibration_seeds": seeds_k,

@@ -109,6 +109,23 @@ def _mirrored_note(mirrored: dict) -> str:
             "the re-scored values.</p>")
 
 
+def _numerics_note(stiffened: dict | None) -> str:
+    """What the calibration's stiffer numerics were and why (none: the twin's own)."""
+    if not stiffened:
+        return ""
+    if stiffened.get("abandoned"):
+        return (f"<p>A calibration point stopped on the density bound; the calibration tried "
+                f"c0 = {stiffened['c0_m_s']:g} m/s, which failed too "
+                f"({html.escape(stiffened['abandoned'])}), and went on at the twin's "
+                "numerics.</p>")
+    return (f"<p><b>Stiffer numerics.</b> A calibration point stopped on the density bound "
+            f"({html.escape(stiffened['reason'])}); every point of the calibration, the "
+            f"no-effect one included, was run at c0 = {stiffened['c0_m_s']:g} m/s "
+            f"({stiffened['factor']:g}× the twin's speed of sound), at the same seeds, so the "
+            "“before” below is the twin without the effect at those numerics and the gap it "
+            "closes is the effect's alone.</p>")
+
+
 def write_page(path: Path, verdict: dict, states, after: dict, before: dict) -> None:
     e = verdict["effect"]
     head = (f"<b>{html.escape(e)}</b> with {html.escape(str(verdict['parameters']))}"
@@ -155,6 +172,7 @@ def write_page(path: Path, verdict: dict, states, after: dict, before: dict) -> 
         _mirrored_note(verdict.get("mirrored_signatures") or {}),
         _scores_figure(verdict), _table(scores),
         "<h2>3. Calibration with the simulator</h2>",
+        _numerics_note(verdict.get("calibration_numerics")),
         f"<pre>{html.escape(str(verdict['calibration']))}</pre>",
         "<h2>4. The gap before and after (held-out dynamics: odd-numbered)</h2>",
         (f"<p>Calibrated on the mean of {verdict['calibration_seeds']} runs per point (the "

@@ -36,7 +36,13 @@ THERMO_KEYS = ["step", "time_s", "atoms", "rho_min", "rho_max", "v_max", "leaked
 
 
 class SimulationUnstable(RuntimeError):
-    """Raised when the health monitor stops a run; the message names cause, step and remedy."""
+    """Raised when the health monitor stops a run; the message names cause, step and remedy.
+    `cause`: the health check that stopped it (one of Health.CAUSES), None when LAMMPS itself
+    stopped."""
+
+    def __init__(self, message: str, cause: str | None = None):
+        super().__init__(message)
+        self.cause = cause
 
 
 @dataclass
@@ -50,10 +56,15 @@ class Health:
     max_density_deviation_settled: float = 0.0
     leaked_max: int = 0
     lost: int = 0
+    cause: str | None = None          # the check that failed (CAUSES), once one has
+
+    CAUSES = ("nan", "lost", "leak", "density")
 
     def check(self, row: dict) -> str | None:
+        """The failure text of a thermo row (cause, step, likely remedy; `cause` set), or None."""
         values = [row[k] for k in ("rho_min", "rho_max", "v_max")]
         if any(math.isnan(v) or math.isinf(v) for v in values) and row["atoms"] > 0:
+            self.cause = "nan"
             return (f"NaN or infinite value in the fluid state at step {row['step']:.0f}; "
                     "likely remedy: smaller time step (numerics.*.cfl) or stronger wall "
                     "(numerics.wall.force_safety)")
@@ -64,14 +75,17 @@ class Health:
         if row["step"] > self.settle_steps:
             self.max_density_deviation_settled = max(self.max_density_deviation_settled, dev)
         if self.lost > 0:
+            self.cause = "lost"
             return (f"{self.lost} particles lost (left the box) by step {row['step']:.0f}; "
                     "likely remedy: smaller time step or a stiffer membrane "
                     "(membrane.drive_stiffness_n_m)")
         if row["leaked"] > self.leak_tolerance:
+            self.cause = "leak"
             return (f"{row['leaked']:.0f} fluid particles leaked through the membrane by step "
                     f"{row['step']:.0f}; likely remedy: a longer-ranged or stronger wall "
                     "(numerics.wall.cutoff_over_ring_spacing, numerics.wall.force_safety)")
         if row["step"] > self.settle_steps and dev > self.density_bound:
+            self.cause = "density"
             return (f"density deviation {dev:.3f} beyond its bound {self.density_bound} at step "
                     f"{row['step']:.0f}; likely remedy: a higher speed of sound (c0_m_s) or a "
                     "smaller time step")
@@ -320,11 +334,11 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
         status["adaptive_tone"] = {"initial_lumen_radius_m": R, "tone_occlusion": round(tone, 6),
                                    "neutral_lumen_radius_m": round(R * (1 - tone), 6)}
     if failure:
-        status.update(status="failed", failure=failure)
+        status.update(status="failed", failure=failure, failure_cause=health.cause)
         write_json(rd.run_json, status)
         progress.message(f"FAILED: {failure}")
         log.close()
-        raise SimulationUnstable(failure)
+        raise SimulationUnstable(failure, health.cause)
     write_wall_displacement(out, p)
     status.update(frame_statistics(out, p.fluid.rho0_kg_m3, plan.settle_steps,
                                    p.numerics.fluid_spacing_m))

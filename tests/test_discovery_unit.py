@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from dcmdt import discovery
-from dcmdt.config import load_config
+from dcmdt.config import load_config, resolve
 from dcmdt.effects import effect_override
 
 from .conftest import ROOT, run_cli
@@ -424,3 +424,17 @@ def test_discoveries_side_by_side_make_each_shared_run_once(tmp_path):
     assert made == sorted(names)                        # each run made exactly once
     assert sorted(sum((r[0] for r in results), [])) == sorted(names)
     assert results[0][1] == results[1][1] == sorted(str(runs / n) for n in names)
+
+
+def test_the_calibrations_stiffer_numerics_double_c0_and_halve_the_step(tmp_path):
+    """The config of a calibration run at the stiffened numerics (discovery.STIFFEN_C0): the
+    numerics set's c0 doubled, the acoustic time step (cfl h / c0) halved, everything else
+    the twin's; the runs' names differ, so no run of the twin's numerics is taken for one."""
+    sim = discovery.Simulator("test", {"speed": "fast", "fluid": "LOVIS", "fill": 0.6}, 1.0,
+                              tmp_path)
+    twin = resolve(sim.config(["tilt_deg=8"], 13))
+    stiff = resolve(sim.config(["tilt_deg=8"], 13,
+                               {"c0_m_s": discovery.STIFFEN_C0 * sim.c0_m_s}))
+    assert stiff.numerics.c0_m_s == 2.0 * twin.numerics.c0_m_s == 2.0 * sim.c0_m_s
+    assert abs(stiff.numerics.dt_s / twin.numerics.dt_s - 0.5) < 0.02
+    assert stiff.effects == twin.effects and stiff.fluid == twin.fluid

@@ -25,12 +25,17 @@ def test_quiet_run_passes_and_tracks_deviation():
 
 
 def test_each_cause_is_named_with_step_and_remedy():
-    cases = [(row(300, atoms=998), "lost"), (row(300, leaked=3), "leaked"),
-             (row(300, rho_max=1100.0), "density deviation"),
-             (row(300, v_max=float("nan")), "NaN")]
-    for r, word in cases:
-        msg = health().check(r)
+    cases = [(row(300, atoms=998), "lost", "lost"), (row(300, leaked=3), "leaked", "leak"),
+             (row(300, rho_max=1100.0), "density deviation", "density"),
+             (row(300, v_max=float("nan")), "NaN", "nan")]
+    for r, word, cause in cases:
+        h = health()
+        msg = h.check(r)
         assert word in msg and "300" in msg and "remedy" in msg, msg
+        # the cause a caller acts on (the discovery's calibration stiffens c0 on "density")
+        assert h.cause == cause
+    quiet = health()
+    assert quiet.check(row(300)) is None and quiet.cause is None
 
 
 def test_thermo_parsing():
