@@ -20,7 +20,8 @@ Method (docs/discovery.md):
    winner are reported as not told apart.
 5. Calibration with the real simulator: a run at the linear estimate, then (if needed) a run at
    the minimum of the parabola of chi^2 through theta = 0 (the mean over the no-effect runs),
-   the probe and that run.
+   the probe and that run. A point the density bound stops takes every point, theta = 0
+   included, to STIFFEN_C0 x the speed of sound.
 6. Verification on the held-out dynamics (odd-numbered): TSS and chi^2 before and after.
 """
 from __future__ import annotations
