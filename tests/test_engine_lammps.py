@@ -203,6 +203,9 @@ def test_unstable_run_stops_with_cause_step_and_remedy(runs_dir):
     assert "likely remedy" in proc.stderr
     meta = json.loads((out / "run.json").read_text())
     assert meta["status"] == "failed" and "step" in meta["failure"]
+    # the cause a caller acts on, as the message says it (the discovery stiffens c0 on
+    # "density" only: a leak is a wall that cannot hold, which a stiffer fluid does not mend)
+    assert meta["failure_cause"] == ("leak" if "leaked" in meta["failure"] else "lost")
 
 
 def test_out_directory_holding_another_run(slow_run):
