@@ -798,12 +798,12 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                                 "source": "linear estimate (named only: no calibration run)"})
         else:
             stiff: dict = {}           # numerics override of the calibration's runs (STIFFEN_C0)
-            stiff_tag = ""
             def runs_at(th: float) -> dict:
                 """The point's runs (condition -> runs, one per seed) at the calibration's
                 numerics; raises SimulationUnstable."""
                 obs = {}
-                tag = f"calibrate_{effect}_{th:+.5f}" + stiff_tag
+                tag = f"calibrate_{effect}_{th:+.5f}" + (f"_c0_{stiff['c0_m_s']:g}" if stiff
+                                                         else "")
                 for st in states:
                     named = {n: (c.effects(th, st.sim.eta_newtonian, gamma_ref,
                                            st.sim.segments), seed)
@@ -857,7 +857,6 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                 # (measured: the tilt 10 deg case's estimate 8.74 stopped at 5.2 % with c0 =
                 # 5 m/s and the calibration ended at the stable 6.84; docs/discovery.md)
                 stiff = {"c0_m_s": STIFFEN_C0 * states[0].sim.c0_m_s}
-                stiff_tag = f"_c0_{stiff['c0_m_s']:g}"
                 stiffened = {"c0_m_s": stiff["c0_m_s"], "factor": STIFFEN_C0,
                              "reason": str(exc)}
                 log(f"dcmdt discover: the calibration of {effect} goes on at c0 = "
@@ -874,7 +873,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                     before_twin = {k: _mean_observed(v) for k, v in obs0.items()}
                     chi1, obs1, exc = real(theta)
                 else:                           # no stable start at the stiffer numerics
-                    stiff, stiff_tag, stiffened["abandoned"] = {}, "", str(exc_p)
+                    stiff, stiffened["abandoned"] = {}, str(exc_p)
                     chi_probe, probe_obs = twin_probe
             if not math.isfinite(chi1):            # halfway back towards the stable probe
                 theta = 0.5 * (theta + probe)
