@@ -849,7 +849,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
             calibration.append({"theta": probe, "chi2": round(chi_probe, 3), "source": source})
             twin_probe = (chi_probe, probe_obs)
             chi1, obs1, exc = real(theta)
-            if exc is not None and exc.cause == "density" and STIFFEN_C0 > 1:
+            if exc is not None and exc.cause == "density":
                 # A compressing effect (a tilt that fills the lumen's low end to the membrane)
                 # can take the weakly compressible fluid past its density bound where the
                 # truth held: the stop's own remedy, a stiffer fluid, for every point of the

@@ -135,8 +135,10 @@ def compiled(name: str) -> bool:
 def require(kernel: str) -> None:
     """A kernel other than Lucy's exists in the plugin only: without it, stop (ValueError) with
     the reason, before anything is written."""
+    if kernel == "lucy":
+        return
     lib, why = library()
-    if kernel != "lucy" and lib is None:
+    if lib is None:
         raise ValueError(f"numerics kernel {kernel!r} needs the compiled dcmdt plugin, which is "
                          f"not available: {why}; use kernel 'lucy' (the stock SPH styles) or "
                          "make a C++ compiler available")

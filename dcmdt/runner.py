@@ -37,7 +37,7 @@ THERMO_KEYS = ["step", "time_s", "atoms", "rho_min", "rho_max", "v_max", "leaked
 
 class SimulationUnstable(RuntimeError):
     """Raised when the health monitor stops a run; the message names cause, step and remedy.
-    `cause`: the health check that stopped it (one of Health.CAUSES), None when LAMMPS itself
+    `cause`: the health check that stopped it (Health.cause), None when LAMMPS itself
     stopped."""
 
     def __init__(self, message: str, cause: str | None = None):
@@ -56,9 +56,7 @@ class Health:
     max_density_deviation_settled: float = 0.0
     leaked_max: int = 0
     lost: int = 0
-    cause: str | None = None          # the check that failed (CAUSES), once one has
-
-    CAUSES = ("nan", "lost", "leak", "density")
+    cause: str | None = None          # the check that failed: nan, lost, leak or density
 
     def check(self, row: dict) -> str | None:
         """The failure text of a thermo row (cause, step, likely remedy; `cause` set), or None."""
