@@ -332,7 +332,7 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
     else:
         L.append(f"variable inward atom ({R_p:.7g}-v_rad)/{R:.7g}")
     L.append("variable speed atom sqrt(vx*vx+vy*vy+vz*vz)")
-    occ_lines, occ_names = lammps_variables(schedule)
+    occ_lines, occ_refs = lammps_variables(schedule, plan.drive_every)
     L += occ_lines
     # Segment force controller (SPEC 1.3). Every membrane particle is tethered to its neutral
     # position by a stiff 3D spring K (the paper's tether, stiffened so the lumen carries the
@@ -341,7 +341,7 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
     K, C = m.drive_stiffness_n_m, m.drive_damping_kg_s + m.damping_kg_s
     # one per-atom variable for all segments (atom-style variables cost per atom, per term):
     # the segment of a driven particle is its molecule ID
-    target = "+".join(f"(mol=={k})*v_{occ_names[k]}" for k in range(1, g.segments + 1))
+    target = "+".join(f"(mol=={k})*{occ_refs[k]}" for k in range(1, g.segments + 1))
     L += [f"variable occ_atom atom {target}",
           f"variable fdrive atom -{K * R:.6g}*v_occ_atom/v_rad" if not adaptive else
           f"variable fdrive atom -{K * R:.6g}*(1-v_tone)*v_occ_atom/v_rad",

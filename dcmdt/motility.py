@@ -106,20 +106,57 @@ def schedule_for(m: MotilityParams, g: GeometryParams, t0: float = 0.0) -> Sched
     return ppw_schedule(m, g, t0)
 
 
-def lammps_variables(schedule: Schedule, time_var: str = "t") -> tuple[list[str], dict[int, str]]:
-    """LAMMPS `variable` lines and, per segment, the name of its target-occlusion variable."""
-    lines, names = [], {}
+def lammps_variables(schedule: Schedule, every: int, time_var: str = "t"
+                     ) -> tuple[list[str], dict[int, str]]:
+    """LAMMPS lines and, per segment, the variable reference (`v_occK_now`) of its target
+    occlusion, evaluated every `every` steps (the drive's refresh).
+
+    The formulas are evaluated in three stages, each cached in a `fix ave/time` of one sample
+    (which stores the value itself: one sample, divided by 1): the ramps' normalised times u,
+    the clamped ramps s, the segments' targets. LAMMPS parses an equal-style formula anew at
+    every reference, so without the caches each refresh parsed the chain u -> s -> occ some
+    1,300 times on every rank (s appears three times in a term, u three times in s): 9 % of a
+    quick step on one rank, and not divided by the ranks. The cached values are the same
+    doubles, so the drive is the same to the last bit. The fixes are defined in this order, and
+    before the drive's `fix store/state`, so that at a refresh step each stage is computed
+    before the next reads it (LAMMPS calls end-of-step fixes in the order they were defined)."""
+    ramps = [(k, i, ta, tb, ob - oa) for k in schedule.segments
+             for i, ((ta, oa), (tb, ob)) in enumerate(zip(schedule.knots[k][:-1],
+                                                          schedule.knots[k][1:]))
+             if tb > ta and ob != oa]
+
+    def ref(fix_id: str, j: int, n: int) -> str:
+        # a fix ave/time of one value is a global scalar, of several a global vector
+        return f"f_{fix_id}" if n == 1 else f"f_{fix_id}[{j + 1}]"
+
+    def cache(fix_id: str, names: list[str], as_referenced: bool = True) -> list[str]:
+        # A formula that names an equal-style variable reads it as LAMMPS prints it (15
+        # significant digits); the fix evaluates it at full precision. `as_referenced` caches
+        # the value a reference reads (through `variable NAME_r equal v_NAME`), so that the
+        # formulas downstream see the same doubles as they did reading the variables.
+        if not names:
+            return []
+        src = [f"{v}_r" for v in names] if as_referenced else names
+        return ([f"variable {v}_r equal v_{v}" for v in names] if as_referenced else []) + \
+            [f"fix {fix_id} all ave/time {every} 1 {every} " + " ".join(f"v_{v}" for v in src)]
+    lines = [f"variable u{k}_{i} equal (v_{time_var}-{ta:.6g})/{tb - ta:.6g}"
+             for k, i, ta, tb, _ in ramps]
+    lines += cache("drive_u", [f"u{k}_{i}" for k, i, *_ in ramps])
+    for j, (k, i, *_rest) in enumerate(ramps):
+        u = ref("drive_u", j, len(ramps))
+        # clamp to [0, 1] with comparisons (LAMMPS' min()/max() reduce computes, not numbers)
+        lines.append(f"variable s{k}_{i} equal ({u}>=1.0)+({u}>0.0)*({u}<1.0)*{u}")
+    lines += cache("drive_s", [f"s{k}_{i}" for k, i, *_ in ramps])
     for k in schedule.segments:
-        knots = schedule.knots[k]
-        terms = [f"{knots[0][1]:.6g}"]
-        for i, ((ta, oa), (tb, ob)) in enumerate(zip(knots[:-1], knots[1:])):
-            if tb <= ta or ob == oa:
-                continue
-            s, u = f"s{k}_{i}", f"u{k}_{i}"
-            # clamp to [0, 1] with comparisons (LAMMPS' min()/max() reduce computes, not numbers)
-            lines.append(f"variable {u} equal (v_{time_var}-{ta:.6g})/{tb - ta:.6g}")
-            lines.append(f"variable {s} equal (v_{u}>=1.0)+(v_{u}>0.0)*(v_{u}<1.0)*v_{u}")
-            terms.append(f"({ob - oa:.6g})*v_{s}*v_{s}*(3.0-2.0*v_{s})")
-        names[k] = f"occ{k}"
+        terms = [f"{schedule.knots[k][0][1]:.6g}"]
+        for j, (kk, _i, _ta, _tb, d) in enumerate(ramps):
+            if kk == k:
+                s_ = ref("drive_s", j, len(ramps))
+                terms.append(f"({d:.6g})*{s_}*{s_}*(3.0-2.0*{s_})")
         lines.append(f"variable occ{k} equal {'+'.join(terms)}")
-    return lines, names
+    segs = schedule.segments
+    # the drive's atom-style formula reads them through equal-style variables (15 digits)
+    lines += cache("drive_occ", [f"occ{k}" for k in segs], as_referenced=False)
+    lines += [f"variable occ{k}_now equal {ref('drive_occ', j, len(segs))}"
+              for j, k in enumerate(segs)]
+    return lines, {k: f"v_occ{k}_now" for k in segs}
