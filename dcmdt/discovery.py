@@ -469,6 +469,14 @@ def select(r: np.ndarray, signatures: dict[str, np.ndarray], bounds: dict[str, t
             "signature_cosine": cos}
 
 
+def weak_in_contention(sel: dict, weak: set[str], done: set[str]) -> list[str]:
+    """The weak signatures (one seed) a selection puts in contention: evidence, delta BIC > 0,
+    resolved or not, and not refined (or mirrored, at every seed) already. Only these are
+    refined (docs/discovery.md, step 3)."""
+    return [k for k in sel["ranking"] if k in weak and k not in done
+            and sel["scores"][k]["delta_bic"] > 0]
+
+
 def _parabola_minimum(points: list[tuple[float, float]], bounds: tuple[float, float]) -> float | None:
     """theta minimising the parabola through three (theta, chi2) points, within the bounds and
     the points' span widened by half of it."""
@@ -703,29 +711,37 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                 out[w].setdefault(st.name, []).append(observe_twin(dirs[n], st.protocol))
         return out
 
-    # A weak signature (signal-to-noise below signature_snr_refine) is refined: probe runs at
-    # the seeds of the first replicates, each paired with its no-effect run (common random
-    # numbers), average its noise down by the number of pairs
-    weak = [name for name, v in snr.items() if v < dc["signature_snr_refine"]] if pairs > 1 else []
-    if weak:
-        log(f"dcmdt discover: refining the weak signatures "
-            f"{', '.join(f'{w} (signal-to-noise {snr[w]:.2f})' for w in weak)}: {pairs} seeds each")
-        first_snr = {w: round(snr[w], 3) for w in weak}
-        for w, by_condition in probe_runs({w: cands[w].probe for w in weak}, 1, pairs).items():
-            for st in states:
-                st.sig_runs[w] += by_condition[st.name]
-        snr.update({name: snr_of(runs_of(name), cands[name].probe) for name in weak})
-    else:
-        first_snr = {}
     signatures = {name: offset_signature() if c.scanner else run_signature(runs_of(name), c.probe)
                   for name, c in cands.items()}
     # the signature's own noise inflates s.s by ~n / probe^2 and so shrinks the least-squares
     # theta by (SNR - 1) / SNR (errors in variables): `select` undoes it for resolved ones
     deattenuate = {name: v / (v - 1.0) for name, v in snr.items() if v > 1.0}
+
+    def rescore(names: Sequence[str], runs: dict | None = None, probe: dict | None = None):
+        """New signatures of `names` (from their runs, or from `runs` at `probe`), then select."""
+        for name in names:
+            ro = runs[name] if runs else runs_of(name)
+            pr = probe[name] if probe else cands[name].probe
+            signatures[name], snr[name] = run_signature(ro, pr), snr_of(ro, pr)
+            deattenuate.pop(name, None)
+            if snr[name] > 1.0:
+                deattenuate[name] = snr[name] / (snr[name] - 1.0)
+        return select(r, signatures, bounds, dc["bic_threshold"], dc["confound_chi2"], snr,
+                      dc["signature_snr_min"], deattenuate)
     from .runner import SimulationUnstable
     bounds = {k: c.bounds for k, c in cands.items()}
-    sel = select(r, signatures, bounds, dc["bic_threshold"], dc["confound_chi2"], snr,
-                 dc["signature_snr_min"], deattenuate)
+    sel = rescore([])
+    # A weak signature (signal-to-noise below signature_snr_refine) is refined -- probe runs at
+    # the seeds of the first replicates, each paired with its no-effect run (common random
+    # numbers), average its noise down by the number of pairs -- once it is in contention:
+    # with evidence (delta BIC > 0) in a selection. Only such a candidate can be named or
+    # confounded with the winner; a noisier signature understates a true effect's evidence
+    # (by (1 - 1/SNR) against the refined one's (1 - 1/SNR_refined): about half at the
+    # SNRs measured), so an effect that passes its threshold refined shows evidence unrefined.
+    # A null data set's also-rans then cost no runs (since 2026-12-21; before, every weak
+    # signature was refined: 5 of the quick discovery's 19 runs).
+    weak = {name for name, v in snr.items() if v < dc["signature_snr_refine"]} if pairs > 1 else set()
+    first_snr: dict[str, float] = {}
     # A candidate in contention (one of the two best, with evidence: delta BIC > 0) whose theta
     # lies on the other side of the baseline than its probe is re-scored, before anything is
     # named, with a signature run at the mirrored probe: a response that is not odd in theta
@@ -733,10 +749,23 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
     # one-sided signature, which then loses to a wrong candidate (measured at the quick
     # profile: occlusion x 0.75 ranked second, delta BIC 8.0, behind the power law's 33.6;
     # docs/discovery.md). Repeated until no such candidate is left; the two best only, so that
-    # a null data set's also-rans cost no runs.
+    # a null data set's also-rans cost no runs. Refinement comes first: the mirror is decided
+    # on the refined signature's theta.
     mirrored: dict[str, dict] = {}
     mirrored_obs: dict[str, dict[str, Observed]] = {}
     while True:
+        refine = weak_in_contention(sel, weak, set(first_snr) | set(mirrored))
+        if refine:
+            log(f"dcmdt discover: refining the weak signatures in contention "
+                f"{', '.join(f'{w} (signal-to-noise {snr[w]:.2f})' for w in refine)}: "
+                f"{pairs} seeds each")
+            first_snr.update({w: round(snr[w], 3) for w in refine})
+            for w, by_condition in probe_runs({w: cands[w].probe for w in refine}, 1,
+                                              pairs).items():
+                for st in states:
+                    st.sig_runs[w] += by_condition[st.name]
+            sel = rescore(refine)
+            continue
         todo = [k for k in sel["ranking"][:2] if k not in mirrored and not cands[k].scanner
                 and _mirror_of(cands[k]) != 0.0
                 and sel["scores"][k]["theta_least_squares"] * cands[k].probe < 0
@@ -762,12 +791,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
             log(f"dcmdt discover: {name} re-scored with its probe mirrored to {m:+g} "
                 f"(theta on the data's side; signal-to-noise {v:.2f}, {seeds} seed(s))")
             mirrored_obs[name] = runs_m
-            signatures[name], snr[name] = run_signature(runs_m, m), v
-            deattenuate.pop(name, None)
-            if v > 1.0:
-                deattenuate[name] = v / (v - 1.0)
-        sel = select(r, signatures, bounds, dc["bic_threshold"], dc["confound_chi2"], snr,
-                     dc["signature_snr_min"], deattenuate)
+            sel = rescore([name], {name: runs_m}, {name: m})
     effect = sel["effect"]
     calibration = []
     stiffened = None                    # the calibration's stiffer numerics, where it took them
@@ -992,7 +1016,10 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                    "held_out_dynamics": "odd-numbered", "bic_threshold": dc["bic_threshold"],
                    "floor_fraction": dc["floor_fraction"],
                    "replicates": int(dc["replicates"]),
-                   "refined_signatures": {"seeds": pairs, "snr_one_seed": first_snr},
+                   "refined_signatures": {"seeds": pairs, "snr_one_seed": first_snr,
+                                          "weak_not_in_contention": {
+                                              w: round(snr[w], 3) for w in sorted(weak)
+                                              if w not in first_snr and w not in mirrored}},
                    "noise_window_dynamics": dc["noise_window_dynamics"],
                    "signature_snr_min": dc["signature_snr_min"],
                    "rheology_reference_shear_s": gamma_ref,

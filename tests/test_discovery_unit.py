@@ -4,6 +4,7 @@ signatures plus seeded Gaussian noise, so the right answer is known exactly."""
 from __future__ import annotations
 
 import json
+import math
 import shutil
 
 import numpy as np
@@ -438,3 +439,40 @@ def test_the_calibrations_stiffer_numerics_double_c0_and_halve_the_step(tmp_path
     assert stiff.numerics.c0_m_s == 2.0 * twin.numerics.c0_m_s == 2.0 * sim.c0_m_s
     assert abs(stiff.numerics.dt_s / twin.numerics.dt_s - 0.5) < 0.02
     assert stiff.effects == twin.effects and stiff.fluid == twin.fluid
+
+
+def test_a_weak_effect_the_refined_signature_names_is_in_contention_unrefined():
+    """Weak signatures are refined only in contention (evidence, delta BIC > 0, with one seed):
+    that must not lose a true effect that the refined signature (two seeds) would name. On a
+    Gaussian model of the quick profile's selection (45 observations; three candidates whose
+    one-seed signal-to-noise is ~1.7, refined ~2.4, the signal-to-noise of the quick
+    discovery's weak signatures; the residual theta x the first one's signal + unit noise,
+    theta uniform over [0, 1.5]), every case that the refined signatures name shows evidence
+    with the one-seed ones (measured: 0 of 150 named lost in these 1,000 draws)."""
+    rng = np.random.default_rng(1)
+    n, names, lost, named = 45, ("a", "b", "c"), 0, 0
+    bounds = {c: (-5.0, 5.0) for c in names}
+    deatt = lambda snr: {c: v / (v - 1.0) for c, v in snr.items() if v > 1.0}
+    for _ in range(1000):
+        signal = {c: rng.normal(size=n) * math.sqrt(0.7) for c in names}
+        n1, n2 = ({c: rng.normal(size=n) for c in names} for _ in range(2))
+        r = rng.uniform(0.0, 1.5) * signal["a"] + rng.normal(size=n)
+        one = {c: signal[c] + n1[c] for c in names}
+        two = {c: signal[c] + (n1[c] + n2[c]) / 2 for c in names}
+        snr1 = {c: float(one[c] @ one[c]) / n for c in names}
+        snr2 = {c: 2 * float(two[c] @ two[c]) / n for c in names}
+        refined = discovery.select(r, two, bounds, 10.0, 2.0, snr2, 1.5, deatt(snr2))
+        first = discovery.select(r, one, bounds, 10.0, 2.0, snr1, 1.5, deatt(snr1))
+        if refined["effect"] != "none":
+            named += 1
+            lost += refined["effect"] not in discovery.weak_in_contention(first, set(names), set())
+    assert named > 100          # the model reaches the threshold often enough to test this
+    assert lost <= named // 100
+
+
+def test_only_weak_signatures_with_evidence_are_refined():
+    sel = {"ranking": ["a", "b", "c", "d"],
+           "scores": {"a": {"delta_bic": 30.0}, "b": {"delta_bic": 0.5},
+                      "c": {"delta_bic": -2.0}, "d": {"delta_bic": 4.0}}}
+    # a is strong (not weak), c has no evidence, d is refined already
+    assert discovery.weak_in_contention(sel, {"b", "c", "d"}, {"d"}) == ["b"]
