@@ -10,8 +10,9 @@ Method (docs/discovery.md):
    floor.
 3. Signatures: one run per candidate at its probe magnitude, with the baseline's seed (common
    random numbers), s_k = (y_k - y_0) / probe; a weak one (signal-to-noise below
-   `signature_snr_refine`) is averaged over `signature_seeds` such pairs, the further ones at
-   the first replicates' seeds; the MRI background offset is analytic.
+   `signature_snr_refine`) in contention (evidence in a selection) is averaged over
+   `signature_seeds` such pairs, the further ones at the first replicates' seeds; the MRI
+   background offset is analytic.
 4. Selection on the calibration dynamics (even-numbered): the residual against the mean of the
    replicates no probe shares a seed with, standardised, projected on each signature
    (1 parameter), chi^2 and BIC against the no-effect model, the evidence scaled by the
