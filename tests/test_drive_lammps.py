@@ -39,14 +39,16 @@ def test_cached_targets_equal_the_plain_formulas_and_the_schedule(tmp_path):
     dt, every = p.numerics.dt_s, p.numerics.drive_refresh_steps
     steps = every * (int(schedule.end_s / dt) // every + 2)
     cached, refs = motility.lammps_variables(schedule, every)
-    # one atom-style formula per segment, as the drive reads its target (its mol term aside)
-    per_atom = [f"variable a{k} atom 1.0*{refs[k]}" for k in schedule.segments]
+    # each target read by an atom-style formula, as the drive reads it (its mol term aside):
+    # b from the plain chain, a from the caches
     segs = schedule.segments
-    cols = " ".join(f"$(v_occ{k}_p:%.17g) $(c_a{k}:%.17g)" for k in segs)
+    per_atom = [f"variable {x}{k} atom 1.0*{ref}" for k in segs
+                for x, ref in (("b", f"v_occ{k}_p"), ("a", refs[k]))]
+    cols = " ".join(f"$(c_b{k}:%.17g) $(c_a{k}:%.17g)" for k in segs)
     lines = ["units si", "boundary f f f", "region b block 0 1 0 1 0 1", "create_box 1 b",
              "create_atoms 1 single 0.5 0.5 0.5", "mass 1 1", f"timestep {dt:.10g}",
              "variable t equal step*dt", *cached, *_plain_chain(schedule), *per_atom,
-             *[f"compute a{k} all reduce max v_a{k}" for k in segs],
+             *[f"compute {x}{k} all reduce max v_{x}{k}" for k in segs for x in "ab"],
              f'fix out all print {every} "$(step) {cols}" screen no file targets.txt',
              f"run {steps}"]
     (tmp_path / "d.lmp").write_text("\n".join(lines) + "\n")
