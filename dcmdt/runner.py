@@ -351,17 +351,39 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
 def ensure_run(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1,
                quiet: bool = False) -> tuple[dict, bool]:
     """The complete run in `out`: reused when complete, resumed when interrupted, started when
-    absent. Returns (run.json, whether LAMMPS ran now)."""
+    absent. Returns (run.json, whether LAMMPS ran now).
+
+    A run that failed (the health monitor stopped it) is not run again when the same
+    configuration, the same committed code and the same LAMMPS made it: the engine is
+    deterministic, so its resumption would stop at the same step for the same cause (measured:
+    a discovery reusing a directory resumed such a run and lost ≈ 40 s at the test profile
+    before the same stop). Its recorded stop is raised instead, naming the directory to remove
+    for a fresh try. Code with uncommitted changes (`code_version` ending in -dirty), another
+    commit or another LAMMPS resume it as before."""
     path = Path(out) / "run.json"
     status = json.loads(path.read_text()) if path.exists() else None
+    if status is not None and status.get("config_hash") != config_hash(cfg) \
+            and status.get("status") in ("complete", "failed"):
+        raise ConfigError(f"run directory '{out}' holds a {status['status']} run of another "
+                          f"configuration (config hash {status.get('config_hash')}, wanted "
+                          f"{config_hash(cfg)}); allowed: remove it, or give another "
+                          "directory for the runs")
     if status is not None and status.get("status") == "complete":
-        if status.get("config_hash") != config_hash(cfg):
-            raise ConfigError(f"run directory '{out}' holds a complete run of another "
-                              f"configuration (config hash {status.get('config_hash')}, wanted "
-                              f"{config_hash(cfg)}); allowed: remove it, or give another "
-                              "directory for the runs")
         return status, False
+    if status is not None and status.get("status") == "failed" and _same_engine(status):
+        raise SimulationUnstable(
+            f"{status.get('failure')} (recorded in {path} by an earlier attempt of this "
+            f"configuration on this code, commit {status.get('code_version')}; remove "
+            f"'{out}' to run it again)", status.get("failure_cause"))
     return simulate(p, cfg, Path(out), ranks=ranks, resume=status is not None, quiet=quiet), True
+
+
+def _same_engine(status: dict) -> bool:
+    """Whether a recorded run was made by this committed code and this LAMMPS."""
+    now = code_provenance()
+    return (not str(now["code_version"]).endswith("-dirty") and now["code_version"] != "unknown"
+            and status.get("code_version") == now["code_version"]
+            and status.get("lammps_version") == now["lammps_version"])
 
 
 def _resume_point(rd: RunDirectory, thermo_rows: list[dict]) -> dict | None:

@@ -66,3 +66,51 @@ def test_a_complete_run_of_another_configuration_is_not_reused(tmp_path):
                                               "config_hash": config_hash(cfg)}))
     status, ran = ensure_run(resolve(cfg), cfg, run)
     assert ran is False and status["config_hash"] == config_hash(cfg)
+
+
+def test_a_failed_run_is_not_run_again_by_the_code_that_failed_it(tmp_path, monkeypatch):
+    """A failed run of this configuration, made by this committed code and this LAMMPS, stops
+    again with its recorded cause and step (a resumption would repeat the same deterministic
+    stop); made by uncommitted or other code it is resumed as before. The simulator is replaced
+    by a recorder: what is tested is only whether ensure_run calls it, and with what."""
+    import json
+
+    import pytest
+
+    from dcmdt import runner
+    from dcmdt.config import ConfigError, config_hash, load_config, resolve
+
+    cfg = load_config("test")
+    clean = {"dcmdt_version": "0", "code_version": "a" * 40, "lammps_version": "22 Jul 2025",
+             "python": "3"}
+    calls = []
+    monkeypatch.setattr(runner, "simulate", lambda p, c, out, ranks, resume, quiet:
+                        calls.append(resume) or {"status": "complete"})
+    run = tmp_path / "probe"
+    run.mkdir()
+    failure = ("density deviation 0.052 beyond its bound 0.05 at step 12180; likely remedy: "
+               "a higher speed of sound (c0_m_s) or a smaller time step")
+
+    def record(**over):
+        (run / "run.json").write_text(json.dumps(
+            {"status": "failed", "config_hash": config_hash(cfg), "failure": failure,
+             "failure_cause": "density", **clean, **over}))
+
+    record()
+    monkeypatch.setattr(runner, "code_provenance", lambda: dict(clean))
+    with pytest.raises(runner.SimulationUnstable, match="step 12180.*remove") as stop:
+        runner.ensure_run(resolve(cfg), cfg, run)
+    assert stop.value.cause == "density" and calls == []
+    # another commit, another LAMMPS, or uncommitted changes: resumed, as an interrupted run
+    for over, now in [({"code_version": "b" * 40}, clean),
+                      ({"lammps_version": "2 Aug 2023"}, clean),
+                      ({}, dict(clean, code_version="a" * 40 + "-dirty"))]:
+        record(**over)
+        monkeypatch.setattr(runner, "code_provenance", lambda now=now: dict(now))
+        status, ran = runner.ensure_run(resolve(cfg), cfg, run)
+        assert ran and calls[-1] is True
+    assert len(calls) == 3
+    # a failed run of another configuration is refused by name, as a complete one is
+    record(config_hash="0" * 16)
+    with pytest.raises(ConfigError, match="probe.*failed run of another configuration"):
+        runner.ensure_run(resolve(cfg), cfg, run)
