@@ -51,6 +51,8 @@ OBSERVABLES = ("mean_velocity_cm_s", "wetted_area_cm2", "bottom_wall_shear_rate_
 # moves the validation metrics by <= 5 %, docs/engine.md 6c, and costs ~1.8x per run)
 STIFFEN_C0 = 2.0
 PHASES = ("before", "during", "after")          # local contraction of the slice's segment
+# MPI ranks of every discovery run (Simulator): one realisation per config, whatever the cores
+RANKS = 1
 
 
 @dataclass(frozen=True)
@@ -271,8 +273,13 @@ def _run_lock(out: Path) -> Iterator[None]:
 
 class Simulator:
     """The real twin for one condition: named runs (reused when complete, resumed when not),
-    `jobs` at a time on one rank each; a batch with fewer runs to make than `jobs` gives them
-    the idle cores as ranks (a lone mirrored probe or calibration run on both cores)."""
+    `jobs` at a time, each on one MPI rank, whatever the batch: another rank count is another
+    realisation of the same chaotic run (the decomposition moves coordinates by rounding
+    errors), so a run's outcome, and a verdict, then depended on which runs a discovery found
+    made and how many cores it had (measured: `null_b`'s rheology read ΔBIC 10.8 and 7.8 with
+    one refinement run made alone on two ranks or beside another on one; docs/discovery.md).
+    A run made on other ranks (by older dcmdt, which gave a lone run the idle cores) is
+    refused by name."""
 
     def __init__(self, profile: str, condition: dict, duration_s: float, runs_dir: Path,
                  seed: int | None = None, jobs: int = 2, quiet: bool = True):
@@ -313,11 +320,9 @@ class Simulator:
             with _run_lock(out):                # discoveries side by side may want one run
                 return _one(name, out)
 
-        pending = [n for n in cfgs if not _complete(self.runs_dir / n)]
-        ranks = max(1, self.jobs // max(1, len(pending)))
-
         def _one(name: str, out: Path) -> Path:
-            if ensure_run(resolve(cfgs[name]), cfgs[name], out, ranks=ranks,
+            _refuse_other_ranks(out)
+            if ensure_run(resolve(cfgs[name]), cfgs[name], out, ranks=RANKS,
                           quiet=self.quiet)[1]:
                 self.runs.append(name)
             self.used.add(name)
@@ -326,9 +331,17 @@ class Simulator:
             return dict(zip(cfgs, pool.map(one, cfgs)))
 
 
-def _complete(out: Path) -> bool:
+def _refuse_other_ranks(out: Path) -> None:
+    """A run of `out` made (or begun) on another rank count than RANKS is another realisation:
+    neither reused nor resumed."""
     from .runner import RunDirectory
-    return (RunDirectory(out).status() or {}).get("status") == "complete"
+    status = RunDirectory(out).status() or {}
+    if status and status.get("ranks", RANKS) != RANKS:
+        raise ConfigError(f"run directory '{out}' holds a {status.get('status')} run made on "
+                          f"{status['ranks']} MPI ranks; discovery runs are made on {RANKS} so "
+                          "that a verdict does not depend on the cores it ran on (another rank "
+                          "count is another realisation of the chaotic flow); allowed: remove "
+                          "that run directory, or give another --runs directory")
 
 
 def _split(n_dyn: int) -> tuple[np.ndarray, np.ndarray]:

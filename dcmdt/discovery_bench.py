@@ -116,7 +116,8 @@ def score(cases: list[Path], profile: str, out: Path, runs: Path, log=print,
     """Discover every case (sharing `runs`), score against the truth, one case after another,
     each with `jobs` cores: the first makes the shared runs (`jobs` at a time); a later case's
     own runs (a mirrored probe at its pair seeds, calibration points) come a few at a time, and
-    a batch smaller than `jobs` gets the idle cores as MPI ranks (`discovery.Simulator`). (Until 2026-12-17 the later cases ran two
+    every run on one MPI rank (`discovery.Simulator`: a lone run leaves a core idle rather than
+    be another realisation). (Until 2026-12-17 the later cases ran two
     side by side with one core each, and a lone run waited for the other's lock with a core
     idle: measured in the suite's discovery, three lone one-rank runs in a row, 11.5 min on a
     machine ≈ 3.4× slower than usual.) Cases

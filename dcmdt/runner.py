@@ -47,6 +47,8 @@ class SimulationUnstable(RuntimeError):
 
 @dataclass
 class Health:
+    # the causes it stops a run for (`cause`): deterministic properties of the run
+    STOPS = ("nan", "lost", "leak", "density")
     density_bound: float
     rho0: float
     atoms0: int
@@ -353,13 +355,15 @@ def ensure_run(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1,
     """The complete run in `out`: reused when complete, resumed when interrupted, started when
     absent. Returns (run.json, whether LAMMPS ran now).
 
-    A run that failed (the health monitor stopped it) is not run again when the same
-    configuration, the same committed code and the same LAMMPS made it: the engine is
-    deterministic, so its resumption would stop at the same step for the same cause (measured:
-    a discovery reusing a directory resumed such a run and lost ≈ 40 s at the test profile
-    before the same stop). Its recorded stop is raised instead, naming the directory to remove
-    for a fresh try. Code with uncommitted changes (`code_version` ending in -dirty), another
-    commit or another LAMMPS resume it as before."""
+    A run the health monitor stopped (a recorded `failure_cause`: NaN, lost particles, leakage,
+    density) is not run again when the same configuration, the same committed code, the same
+    LAMMPS and the same rank count made it: the engine is deterministic, so its resumption
+    would stop at the same step for the same cause (measured: a discovery reusing a directory
+    resumed such a run and lost ≈ 40 s at the test profile before the same stop). Its recorded
+    stop is raised instead, naming the directory to remove for a fresh try. Anything else is
+    resumed as before: code with uncommitted changes (`code_version` ending in -dirty), another
+    commit, LAMMPS or rank count, and a LAMMPS that ended without a health cause (killed from
+    outside, out of memory: not a property of the run)."""
     path = Path(out) / "run.json"
     status = json.loads(path.read_text()) if path.exists() else None
     if status is not None and status.get("config_hash") != config_hash(cfg) \
@@ -370,7 +374,9 @@ def ensure_run(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1,
                           "directory for the runs")
     if status is not None and status.get("status") == "complete":
         return status, False
-    if status is not None and status.get("status") == "failed" and _same_engine(status):
+    if status is not None and status.get("status") == "failed" \
+            and status.get("failure_cause") in Health.STOPS and status.get("ranks") == ranks \
+            and _same_engine(status):
         raise SimulationUnstable(
             f"{status.get('failure')} (recorded in {path} by an earlier attempt of this "
             f"configuration on this code, commit {status.get('code_version')}; remove "

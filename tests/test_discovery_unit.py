@@ -476,3 +476,34 @@ def test_only_weak_signatures_with_evidence_are_refined():
                       "c": {"delta_bic": -2.0}, "d": {"delta_bic": 4.0}}}
     # a is strong (not weak), c has no evidence, d is refined already
     assert discovery.weak_in_contention(sel, {"b", "c", "d"}, {"d"}) == ["b"]
+
+
+def test_every_discovery_run_is_made_on_one_rank_and_other_ranks_are_refused(tmp_path,
+                                                                            monkeypatch):
+    """A lone run (a calibration point) is made on one MPI rank even with two cores free, as a
+    batch's runs are: another rank count is another realisation, and a verdict would depend on
+    the cores. A run directory made on two ranks is refused by name, complete or not. The
+    simulator is replaced by a recorder (what is tested is the ranks it is asked for; a LAMMPS
+    run per name would cost minutes)."""
+    from dcmdt import runner
+    from dcmdt.config import ConfigError
+    asked = []
+
+    def record(p, cfg, out, ranks=1, quiet=False):
+        asked.append((out.name, ranks))
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "run.json").write_text(json.dumps({"status": "complete", "ranks": ranks}))
+        return {"status": "complete"}, True
+    monkeypatch.setattr(runner, "ensure_run", record)
+    sim = discovery.Simulator("test", {"speed": "fast", "fluid": "LOVIS", "fill": 0.6}, 1.0,
+                              tmp_path, jobs=2)
+    sim.run({"calibrate_tilt_deg_+4.00000": (["tilt_deg=4"], 13)})
+    sim.run({"baseline": ([], 13), "replicate": ([], 14)})
+    assert sorted(asked) == [("baseline", 1), ("calibrate_tilt_deg_+4.00000", 1),
+                             ("replicate", 1)]
+    for status in ("complete", "interrupted"):
+        old = tmp_path / f"probe_{status}"
+        old.mkdir()
+        (old / "run.json").write_text(json.dumps({"status": status, "ranks": 2}))
+        with pytest.raises(ConfigError, match=f"probe_{status}.*made on 2 MPI ranks.*remove"):
+            sim.run({old.name: (["tilt_deg=5"], 13)})

@@ -33,7 +33,7 @@ def test_each_cause_is_named_with_step_and_remedy():
         msg = h.check(r)
         assert word in msg and "300" in msg and "remedy" in msg, msg
         # the cause a caller acts on (the discovery's calibration stiffens c0 on "density")
-        assert h.cause == cause
+        assert h.cause == cause and cause in Health.STOPS
     quiet = health()
     assert quiet.check(row(300)) is None and quiet.cause is None
 
@@ -69,9 +69,10 @@ def test_a_complete_run_of_another_configuration_is_not_reused(tmp_path):
 
 
 def test_a_failed_run_is_not_run_again_by_the_code_that_failed_it(tmp_path, monkeypatch):
-    """A failed run of this configuration, made by this committed code and this LAMMPS, stops
-    again with its recorded cause and step (a resumption would repeat the same deterministic
-    stop); made by uncommitted or other code it is resumed as before. The simulator is replaced
+    """A run of this configuration that the health monitor stopped, made by this committed code,
+    this LAMMPS and this rank count, stops again with its recorded cause and step (a resumption
+    would repeat the same deterministic stop); otherwise -- uncommitted or other code, other
+    ranks, a LAMMPS ended from outside (no health cause) -- it is resumed as before. The simulator is replaced
     by a recorder: what is tested is only whether ensure_run calls it, and with what."""
     import json
 
@@ -94,22 +95,25 @@ def test_a_failed_run_is_not_run_again_by_the_code_that_failed_it(tmp_path, monk
     def record(**over):
         (run / "run.json").write_text(json.dumps(
             {"status": "failed", "config_hash": config_hash(cfg), "failure": failure,
-             "failure_cause": "density", **clean, **over}))
+             "failure_cause": "density", "ranks": 1, **clean, **over}))
 
     record()
     monkeypatch.setattr(runner, "code_provenance", lambda: dict(clean))
     with pytest.raises(runner.SimulationUnstable, match="step 12180.*remove") as stop:
         runner.ensure_run(resolve(cfg), cfg, run)
     assert stop.value.cause == "density" and calls == []
-    # another commit, another LAMMPS, or uncommitted changes: resumed, as an interrupted run
+    # another commit, LAMMPS or rank count, uncommitted changes, or LAMMPS killed from outside:
+    # resumed, as an interrupted run
     for over, now in [({"code_version": "b" * 40}, clean),
                       ({"lammps_version": "2 Aug 2023"}, clean),
+                      ({"ranks": 2}, clean),
+                      ({"failure_cause": None, "failure": "LAMMPS exited with code 2"}, clean),
                       ({}, dict(clean, code_version="a" * 40 + "-dirty"))]:
         record(**over)
         monkeypatch.setattr(runner, "code_provenance", lambda now=now: dict(now))
         status, ran = runner.ensure_run(resolve(cfg), cfg, run)
         assert ran and calls[-1] is True
-    assert len(calls) == 3
+    assert len(calls) == 5
     # a failed run of another configuration is refused by name, as a complete one is
     record(config_hash="0" * 16)
     with pytest.raises(ConfigError, match="probe.*failed run of another configuration"):
