@@ -128,6 +128,8 @@ def synthesize(jobs: list[TruthJob], out: Path, effects: list[str], seed: int | 
         truth["conditions"][job.condition.name] = {
             **job.condition.as_dict(), "data_set": str(data.relative_to(out)),
             "truth_run": str(run_dir), "run_seed": status.get("seed"),
+            # another rank count is another realisation: regenerating bit for bit needs it
+            "run_ranks": status.get("ranks"),
             "config_hash": status.get("config_hash"), "noise_seed": job.protocol.seed,
             "scanner": {"background_offset_cm_s": job.protocol.background_offset_cm_s},
             "effects_resolved": status.get("effects")}
