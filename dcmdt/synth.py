@@ -7,13 +7,18 @@ design point is simulated in LAMMPS and seen through the PC-MRI forward model
 (dcmdt.observation); the data set is written in the measured-data format (dcmdt.measured).
 
     OUT/<condition>/manifest.json, slice_segNN.npz    the measurement: protocol and condition
-    OUT/<condition>/forward_model.json                 scanner settings (noise seed, offset)
-    OUT/truth.json                                     the truth: effects, seeds, runs
+    OUT/truth.json                                     the truth: effects, seeds, runs, and each
+                                                       condition's forward model (noise seed,
+                                                       background offset, source run)
     OUT/truth_runs/<condition>/                        the truth simulations (resumable)
 
-Readers of the measurement (`dcmdt metrics --measured`, `dcmdt discover`) open only the
-condition directories through `dcmdt.measured.load`, which reads the manifest and the slice
-files; nothing there names an effect.
+A condition directory holds what a scanner would hand over and nothing else: `dcmdt observe`'s
+forward_model.json (its settings, the truth run's path) is moved into truth.json, since the
+scanner's background offset is itself a candidate effect and the run's path may name the case
+(until 2026-12-21 it stayed beside the manifest: the loader never read it, but the data set
+revealed its truth to anyone who opened it). Readers of the measurement (`dcmdt metrics
+--measured`, `dcmdt discover`) open the condition directories through `dcmdt.measured.load`,
+which reads the manifest and the slice files; nothing there names an effect.
 
 Seeds: `--seed S` seeds the truth run's perturbed start (`run.seed`, an independent particle
 noise from the baseline twin's) and the scanner noise of design point i (S + i); without it the
@@ -22,6 +27,7 @@ config's `run.seed` and `workflow.noise_seed` + i (the workflow's synthetic DCM)
 from __future__ import annotations
 
 import itertools
+import json
 import math
 import sys
 from dataclasses import dataclass
@@ -125,6 +131,9 @@ def synthesize(jobs: list[TruthJob], out: Path, effects: list[str], seed: int | 
             print(f"dcmdt synth: truth run {job.condition.name} -> {run_dir}", file=sys.stderr)
         status, _ = ensure_run(resolve(job.cfg), job.cfg, run_dir, ranks=ranks, quiet=quiet)
         data = observation.write_observation(run_dir, out / job.condition.name, job.protocol)
+        forward = data / "forward_model.json"
+        forward_model = json.loads(forward.read_text())
+        forward.unlink()
         truth["conditions"][job.condition.name] = {
             **job.condition.as_dict(), "data_set": str(data.relative_to(out)),
             "truth_run": str(run_dir), "run_seed": status.get("seed"),
@@ -132,6 +141,6 @@ def synthesize(jobs: list[TruthJob], out: Path, effects: list[str], seed: int | 
             "run_ranks": status.get("ranks"),
             "config_hash": status.get("config_hash"), "noise_seed": job.protocol.seed,
             "scanner": {"background_offset_cm_s": job.protocol.background_offset_cm_s},
-            "effects_resolved": status.get("effects")}
+            "effects_resolved": status.get("effects"), "forward_model": forward_model}
     write_json(out / "truth.json", truth)
     return truth
