@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import signal
 import sys
 from pathlib import Path
 
@@ -319,8 +320,26 @@ def _channel(args) -> int:
     return 0
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    # SIGTERM (a cluster's time limit, `kill`) as Ctrl-C, in whatever a command is waiting on:
+    # a discovery's main thread waits on runs in worker threads, which it then stops
+    # (dcmdt.lammps_env.stop_all); Python's default would end it and leave their LAMMPS running
+    import threading
+    if threading.current_thread() is not threading.main_thread():   # signals reach the main only
+        return _main(args)
+    previous = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        return _main(args)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _main(args) -> int:
     try:
         if args.command == "synth":
             from . import synth

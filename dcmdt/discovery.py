@@ -40,7 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import measured, metrics, observation
+from . import lammps_env, measured, metrics, observation
 from .config import ConfigError, load_config, merge_overrides, resolve
 from .effects import effect_override
 from .jsonio import write_json
@@ -327,8 +327,22 @@ class Simulator:
                 self.runs.append(name)
             self.used.add(name)
             return out
-        with ThreadPoolExecutor(max_workers=self.jobs) as pool:
-            return dict(zip(cfgs, pool.map(one, cfgs)))
+        # Ctrl-C or SIGTERM reach this thread only: the runs in the workers are stopped and
+        # recorded as interrupted (their LAMMPS, in sessions of their own, would otherwise run
+        # on -- measured: a Ctrl-C took effect only when the runs in flight had finished, and
+        # a killed discovery left them running, unlocked, beside the next one's resumption)
+        lammps_env.allow_runs()
+        pool = ThreadPoolExecutor(max_workers=self.jobs)
+        futures = {name: pool.submit(one, name) for name in cfgs}
+        try:
+            return {name: f.result() for name, f in futures.items()}
+        except KeyboardInterrupt:
+            for f in futures.values():
+                f.cancel()
+            lammps_env.stop_all()
+            raise
+        finally:
+            pool.shutdown(wait=True)
 
 
 def _refuse_other_ranks(out: Path) -> None:

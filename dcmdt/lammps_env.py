@@ -5,6 +5,7 @@ environment's `lib/`. We find both from package metadata, so no user exports any
 """
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 import re
@@ -92,6 +93,31 @@ def lammps_version() -> str:
     return m.group(1).strip() if m else "unknown"
 
 
+# LAMMPS processes that follow() is running in this process, and whether stop_all() asked
+# them to stop: a run in a worker thread (a discovery's runs side by side) sees no
+# KeyboardInterrupt, and LAMMPS, in a session of its own, no Ctrl-C.
+_LIVE: set = set()
+_LIVE_LOCK = threading.Lock()
+_STOPPING = threading.Event()
+
+
+def stop_all() -> None:
+    """Stop every LAMMPS that follow() runs in this process (SIGTERM to its process group);
+    each of those follow() calls then raises KeyboardInterrupt, so its run is recorded as
+    interrupted, to be resumed. For the thread that catches a Ctrl-C or SIGTERM while others
+    run the simulations (dcmdt.discovery.Simulator)."""
+    _STOPPING.set()
+    with _LIVE_LOCK:
+        for proc in list(_LIVE):
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGTERM)
+
+
+def allow_runs() -> None:
+    """Let follow() start runs again after stop_all() (a caller that handled the interrupt)."""
+    _STOPPING.clear()
+
+
 def follow(cmd: list[str], cwd: Path, parse, on_row, on_marker=None,
            tail_lines: int = 30) -> str | None:
     """Run a LAMMPS command line in its own process group and follow its screen to the end.
@@ -111,9 +137,13 @@ def follow(cmd: list[str], cwd: Path, parse, on_row, on_marker=None,
         restore = signal.signal(signal.SIGTERM, _terminate)
     proc, failure, done, tail = None, None, False, []
     try:
-        proc = subprocess.Popen(cmd, cwd=cwd, env=environment(), stdout=subprocess.PIPE,
-                                stderr=subprocess.STDOUT, text=True, bufsize=1,
-                                start_new_session=True)
+        with _LIVE_LOCK:
+            if _STOPPING.is_set():
+                raise KeyboardInterrupt("stop_all")
+            proc = subprocess.Popen(cmd, cwd=cwd, env=environment(), stdout=subprocess.PIPE,
+                                    stderr=subprocess.STDOUT, text=True, bufsize=1,
+                                    start_new_session=True)
+            _LIVE.add(proc)
         for line in proc.stdout:
             tail = (tail + [line.rstrip()])[-tail_lines:]
             if line.startswith("DCMDT_DONE"):
@@ -129,12 +159,17 @@ def follow(cmd: list[str], cwd: Path, parse, on_row, on_marker=None,
                     os.killpg(proc.pid, signal.SIGTERM)
                     break
         proc.wait()
+        if _STOPPING.is_set():              # stop_all() ended it: interrupted, not failed
+            raise KeyboardInterrupt("stop_all")
     except KeyboardInterrupt:
         if proc is not None:
-            os.killpg(proc.pid, signal.SIGTERM)
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGTERM)
             proc.wait()
         raise
     finally:
+        with _LIVE_LOCK:
+            _LIVE.discard(proc)
         if restore is not None:
             signal.signal(signal.SIGTERM, restore)
     if failure is None and (proc.returncode != 0 or not done):
