@@ -4,7 +4,9 @@ A discovery runs its simulations side by side in worker threads, each LAMMPS in 
 its own; a Ctrl-C reaches only the main thread. Until 2026-12-21 it took effect once the runs
 in flight had finished (measured: 2.5 min at the test profile, minutes more at quick), and a
 SIGTERM left them marked `running`. Real LAMMPS, test profile: two runs are started, then
-the signal; about 30 s in all.
+a Ctrl-C; about 17 s. A SIGTERM takes the same path from the main thread on: the command line
+turns it into the KeyboardInterrupt a Ctrl-C raises (measured with LAMMPS as well, 0.43 s,
+runs interrupted; here only that conversion is checked).
 """
 from __future__ import annotations
 
@@ -19,8 +21,6 @@ from pathlib import Path
 import pytest
 
 from .conftest import ROOT
-
-pytestmark = pytest.mark.lammps
 
 DATA = ROOT / "data_synthetic/discovery_test/null_a/fast_LOVIS_fill0.6"
 
@@ -40,8 +40,8 @@ def _lammps_under(path: Path) -> list[int]:
     return found
 
 
-@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
-def test_a_signal_stops_the_runs_in_flight_and_marks_them_interrupted(tmp_path, signum):
+@pytest.mark.lammps
+def test_ctrl_c_stops_the_runs_in_flight_and_marks_them_interrupted(tmp_path):
     out = tmp_path / "disc"
     runs = out / "runs" / "fast_LOVIS_fill0.6"
     proc = subprocess.Popen(
@@ -59,7 +59,7 @@ def test_a_signal_stops_the_runs_in_flight_and_marks_them_interrupted(tmp_path, 
             assert proc.poll() is None and time.time() < deadline, proc.stderr.read()
             time.sleep(0.5)
         t0 = time.time()
-        proc.send_signal(signum)
+        proc.send_signal(signal.SIGINT)
         rc = proc.wait(timeout=60)
         took = time.time() - t0
     finally:
@@ -72,3 +72,17 @@ def test_a_signal_stops_the_runs_in_flight_and_marks_them_interrupted(tmp_path, 
     for name in ("baseline", "replicate"):
         status = json.loads((runs / name / "run.json").read_text())
         assert status["status"] == "interrupted" and status["last_step"] > 0, status
+
+
+def test_sigterm_is_a_ctrl_c_while_a_command_runs(monkeypatch):
+    """`dcmdt.cli.main` turns SIGTERM into KeyboardInterrupt while a command runs, and puts
+    the previous handler back after it (the command itself is replaced: what is checked is
+    the handler it runs under)."""
+    from dcmdt import cli
+    seen = []
+    monkeypatch.setattr(cli, "_main", lambda args: seen.append(signal.getsignal(signal.SIGTERM)) or 0)
+    before = signal.getsignal(signal.SIGTERM)
+    assert cli.main(["geometry", "--profile", "test", "--fill", "0.6"]) == 0
+    assert seen == [cli._interrupt] and signal.getsignal(signal.SIGTERM) is before
+    with pytest.raises(KeyboardInterrupt):
+        cli._interrupt(signal.SIGTERM, None)
