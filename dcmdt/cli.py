@@ -10,6 +10,7 @@ import json
 import math
 import signal
 import sys
+import threading
 from pathlib import Path
 
 from . import geometry as geo
@@ -327,9 +328,9 @@ def _interrupt(signum, frame):
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     # SIGTERM (a cluster's time limit, `kill`) as Ctrl-C, in whatever a command is waiting on:
-    # a discovery's main thread waits on runs in worker threads, which it then stops
-    # (dcmdt.lammps_env.stop_all); Python's default would end it and leave their LAMMPS running
-    import threading
+    # a discovery's main thread waits on runs in worker threads, which it then stops and records
+    # as interrupted (dcmdt.lammps_env.stop_all); Python's default ended the process at once,
+    # its runs left marked running
     if threading.current_thread() is not threading.main_thread():   # signals reach the main only
         return _main(args)
     previous = signal.signal(signal.SIGTERM, _interrupt)

@@ -328,9 +328,9 @@ class Simulator:
             self.used.add(name)
             return out
         # Ctrl-C or SIGTERM reach this thread only: the runs in the workers are stopped and
-        # recorded as interrupted (their LAMMPS, in sessions of their own, would otherwise run
-        # on -- measured: a Ctrl-C took effect only when the runs in flight had finished, and
-        # a killed discovery left them running, unlocked, beside the next one's resumption)
+        # recorded as interrupted (their LAMMPS run in sessions of their own, which a Ctrl-C
+        # does not reach -- measured: it took effect only once the runs in flight had finished,
+        # 2.5 min at the test profile, and a SIGTERM left them marked running)
         lammps_env.allow_runs()
         pool = ThreadPoolExecutor(max_workers=self.jobs)
         futures = {name: pool.submit(one, name) for name in cfgs}
