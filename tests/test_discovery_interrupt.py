@@ -80,7 +80,8 @@ def test_sigterm_is_a_ctrl_c_while_a_command_runs(monkeypatch):
     the handler it runs under)."""
     from dcmdt import cli
     seen = []
-    monkeypatch.setattr(cli, "_main", lambda args: seen.append(signal.getsignal(signal.SIGTERM)) or 0)
+    monkeypatch.setattr(cli, "_main",
+                        lambda args: seen.append(signal.getsignal(signal.SIGTERM)) or 0)
     before = signal.getsignal(signal.SIGTERM)
     assert cli.main(["geometry", "--profile", "test", "--fill", "0.6"]) == 0
     assert seen == [cli._interrupt] and signal.getsignal(signal.SIGTERM) is before

@@ -72,8 +72,9 @@ def test_a_failed_run_is_not_run_again_by_the_code_that_failed_it(tmp_path, monk
     """A run of this configuration that the health monitor stopped, made by this committed code,
     this LAMMPS and this rank count, stops again with its recorded cause and step (a resumption
     would repeat the same deterministic stop); otherwise -- uncommitted or other code, other
-    ranks, a LAMMPS ended from outside (no health cause) -- it is resumed as before. The simulator is replaced
-    by a recorder: what is tested is only whether ensure_run calls it, and with what."""
+    ranks, a LAMMPS ended from outside (no health cause) -- it is resumed as before. The
+    simulator is replaced by a recorder: what is tested is only whether ensure_run calls it,
+    and with what."""
     import json
 
     import pytest
