@@ -11,8 +11,8 @@ docs/discovery.md). All cases share one simulation directory: the baseline (the 
 run of the same config, when tests/test_workflow.py left it), the three replicates, the three
 signature runs, and a mirrored probe (at two seeds, side by side) where a candidate in
 contention has theta of the other sign than its probe; then the calibrated case costs one or
-two calibration runs (each alone on both cores). The truth is
-read only to score (dcmdt.discovery_bench); the discovery never sees it.
+two calibration runs (each alone, on one rank: every discovery run is, docs/discovery.md).
+The truth is read only to score (dcmdt.discovery_bench); the discovery never sees it.
 
 Measured (docs/discovery.md): every null case answers none, and every effect is named but
 the weakest, occlusion x 1.15, which sits at the twin's noise (AT_THE_NOISE_EDGE below). The
