@@ -6,6 +6,12 @@ Prints JSON.
     python benchmarks/pipe_flow.py --fluid HIVIS --spacing 0.002 --rheology power_law
     python benchmarks/pipe_flow.py --fluid LOVIS --spacing 0.002 --rheology power_law \
         --length-rings 6                     # tests/test_rheology_lammps.py's flow, for LOVIS
+    python benchmarks/pipe_flow.py --fluid LOVIS --gravity      # the fluid carries its weight
+    python benchmarks/pipe_flow.py --fluid LOVIS --gravity --hydrostatic-subtraction
+
+`viscosity_from_mean_pa_s` is Poiseuille's mean velocity solved for the viscosity (the wall's
+slip included): with `--gravity` the default scheme's reads ~100x the fluid's at the DCM's wall
+shear of 5 1/s (docs/engine.md 7, "The fluid under its own weight").
 """
 from __future__ import annotations
 
@@ -30,14 +36,21 @@ def main() -> None:
     ap.add_argument("--relax-times", type=float, default=6.0)
     ap.add_argument("--length-rings", type=int, default=8, help="pipe length in wall rings")
     ap.add_argument("--ranks", type=int, default=2)
+    ap.add_argument("--wall-shear", type=float, default=5.0, help="wall shear rate, 1/s")
+    ap.add_argument("--gravity", action="store_true",
+                    help="the fluid carries its weight across the pipe, as the twin's does")
+    ap.add_argument("--hydrostatic-subtraction", action="store_true",
+                    help="numerics.consistent.hydrostatic_subtraction: true")
     args = ap.parse_args()
     effects = effect_override(f"rheology={args.rheology}")
+    if args.hydrostatic_subtraction:
+        effects["numerics"] = {"consistent": {"hydrostatic_subtraction": True}}
     if args.spacing is None:
         p = resolve(load_config("quick", {"run": {"fluid": args.fluid}, **effects}))
     else:
         p, _ = pipe_params(args.fluid, args.spacing, effects)
-    r = pipe_flow(p, relax_times=args.relax_times, length_rings=args.length_rings,
-                  ranks=args.ranks)
+    r = pipe_flow(p, wall_shear_rate_s=args.wall_shear, relax_times=args.relax_times,
+                  length_rings=args.length_rings, ranks=args.ranks, gravity=args.gravity)
     print(json.dumps({"benchmark": "pipe_flow", "spacing_m": p.numerics.fluid_spacing_m, **r},
                      indent=2))
 

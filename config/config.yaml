@@ -74,6 +74,10 @@ numerics:
                                      # particles (docs/engine.md section 7; its Morris
                                      # coefficients: a `wendland:` entry in the tables above,
                                      # else calibrated automatically)
+    # hydrostatic_subtraction: false # true: the pair forces take the pressure less the fluid's
+                                     # hydrostatic state at rest, whose gradient is applied
+                                     # exactly (the compiled plugin): the loaded fluid no longer
+                                     # holds a yield stress (docs/engine.md section 7); an option
   paper:
     c0_m_s: 0.1
     density: summation               # sph/rhosum with h_density

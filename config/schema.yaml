@@ -57,6 +57,7 @@ definitions:
       morris_effective_pa_s: {$ref: "#/definitions/per_fluid_or_kernel"}
       density_bound: {type: number, exclusiveMinimum: 0}
       core_range_over_spacing: {type: number, minimum: 0, maximum: 0.9}
+      hydrostatic_subtraction: {type: boolean}
       kernel: {enum: [lucy, wendland]}
 properties:
   geometry:

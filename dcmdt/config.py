@@ -265,6 +265,10 @@ class NumericsParams:
     # inverse of its summation density on the fluid's starting lattice, so that the fluid
     # starts at rho0 and fills its nominal volume (kernels.lattice_density; docs/engine.md 7)
     fluid_mass_factor: float = 1.0
+    # the hydrostatic subtraction: the pair forces take the pressure less rho0 g depth below
+    # the fluid's initial free surface, whose gradient is applied exactly (dcmdt/sph, the
+    # compiled plugin; docs/engine.md 7). An option, not the default
+    hydrostatic_subtraction: bool = False
 
     def fluid_particle_mass_kg(self, rho0_kg_m3: float) -> float:
         return rho0_kg_m3 * self.fluid_spacing_m ** 3 * self.fluid_mass_factor
@@ -495,14 +499,16 @@ def resolve(cfg: Mapping, for_run: bool = True) -> SimulationParams:
         settle_damping_per_s=cfg["numerics"]["settle_damping_kg_s_per_kg"],
         neighbor_skin_m=cfg["numerics"]["neighbor_skin_over_h"] * h,
         kernel=nset.get("kernel", "lucy"),
-        fluid_mass_factor=_fluid_mass_factor(nset))
-    if numerics.kernel != "lucy" and (numerics.viscosity != "morris"
-                                      or numerics.density != "summation"):
-        raise ConfigError(
-            f"config key 'numerics.{run_cfg['numerics']}.kernel' has value {numerics.kernel!r} "
-            f"with viscosity {numerics.viscosity!r} and density {numerics.density!r}; allowed: "
-            "'lucy', or another kernel with viscosity 'morris' and density 'summation' (the "
-            "plugin styles that carry it)")
+        fluid_mass_factor=_fluid_mass_factor(nset),
+        hydrostatic_subtraction=bool(nset.get("hydrostatic_subtraction", False)))
+    for key, value, off in (("kernel", numerics.kernel, "lucy"),
+                            ("hydrostatic_subtraction", numerics.hydrostatic_subtraction, False)):
+        if value != off and (numerics.viscosity != "morris" or numerics.density != "summation"):
+            raise ConfigError(
+                f"config key 'numerics.{run_cfg['numerics']}.{key}' has value {value!r} with "
+                f"viscosity {numerics.viscosity!r} and density {numerics.density!r}; allowed: "
+                f"{off!r}, or another value with viscosity 'morris' and density 'summation' "
+                "(the plugin styles that carry it)")
     duration = run_cfg["duration_s"]
     if duration == "auto":
         from .motility import schedule_for   # motility needs these dataclasses: import late

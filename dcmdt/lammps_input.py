@@ -124,7 +124,7 @@ def neighbor_line(n) -> str:
     return f"neighbor {n.neighbor_skin_m:.6e} bin"
 
 
-def pair_section(p: SimulationParams) -> list[str]:
+def pair_section(p: SimulationParams, level_m: float | None = None) -> list[str]:
     """pair_style and pair_coeff lines of the fluid model (shared with dcmdt.verification).
     With shear-thinning rheology every viscosity class is a fluid type; a pair of classes
     interacts with the harmonic mean of their coefficients, and the wall's no-slip drag
@@ -141,10 +141,16 @@ def pair_section(p: SimulationParams) -> list[str]:
     # the last bit, when DCMDT_COMPILED_STYLES asks for it; another kernel: only the plugin's)
     rhosum = lammps_plugin.DENSITY if lammps_plugin.compiled("rhosum") else "sph/rhosum"
     sph_style = "sph/taitwater/morris" if n.viscosity == "morris" else "sph/taitwater"
-    if n.kernel != "lucy":   # config.resolve allows it with Morris and summation only
-        lammps_plugin.require(n.kernel)
+    # the hydrostatic subtraction (the plugin's momentum style): p_h = rho0 (g . x + |g| level)
+    hydro = ""
+    if n.hydrostatic_subtraction and level_m is not None and fluid.gravity_m_s2 > 0:
+        gv = " ".join(f"{fluid.gravity_m_s2 * c:.9g}" for c in fluid.gravity_direction)
+        hydro = f" hydro {gv} {fluid.gravity_m_s2 * level_m:.9g}"
+    if n.kernel != "lucy" or n.hydrostatic_subtraction:  # config.resolve: Morris, summation
+        lammps_plugin.require(n.kernel, n.hydrostatic_subtraction)
         rhosum, sph_style = lammps_plugin.DENSITY, lammps_plugin.MOMENTUM
-        styles += [f"{rhosum} 1 {n.kernel}", f"{sph_style} {n.kernel}"]
+        styles += [f"{rhosum} 1" + (f" {n.kernel}" if n.kernel != "lucy" else ""),
+                   f"{sph_style} {n.kernel}{hydro}"]
     else:
         if n.viscosity == "morris" and lammps_plugin.compiled("sph"):
             sph_style = lammps_plugin.MOMENTUM
@@ -310,7 +316,7 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
           f"bond_coeff {geo.BOND_AXIAL} {m.k_bond_n_m / 2:.6g} "
           f"{particles.bond_length_m[geo.BOND_AXIAL]:.7g}",
           "special_bonds lj/coul 1.0 1.0 1.0"]
-    L += pair_section(p)
+    L += pair_section(p, particles.fluid_level_z_m)
     L += [neighbor_line(n),
           "neigh_modify every 1 delay 0 check yes exclude type 2 2 exclude type 2 3 "
           "exclude type 2 4 exclude type 3 3 exclude type 3 4 exclude type 4 4",

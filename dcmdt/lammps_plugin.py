@@ -132,27 +132,32 @@ def compiled(name: str) -> bool:
     return name in wanted() and library()[0] is not None
 
 
-def require(kernel: str) -> None:
-    """A kernel other than Lucy's exists in the plugin only: without it, stop (ValueError) with
-    the reason, before anything is written."""
-    if kernel == "lucy":
+def require(kernel: str, hydrostatic_subtraction: bool = False) -> None:
+    """A kernel other than Lucy's, and the hydrostatic subtraction, exist in the plugin only:
+    without it, stop (ValueError) with the reason, before anything is written."""
+    if kernel == "lucy" and not hydrostatic_subtraction:
         return
     lib, why = library()
     if lib is None:
-        raise ValueError(f"numerics kernel {kernel!r} needs the compiled dcmdt plugin, which is "
-                         f"not available: {why}; use kernel 'lucy' (the stock SPH styles) or "
-                         "make a C++ compiler available")
+        what = (f"numerics kernel {kernel!r}" if kernel != "lucy"
+                else "numerics hydrostatic_subtraction")
+        raise ValueError(f"{what} needs the compiled dcmdt plugin, which is not available: "
+                         f"{why}; use kernel 'lucy' without the hydrostatic subtraction (the "
+                         "stock SPH styles) or make a C++ compiler available")
 
 
-def choice(kernel: str = "lucy", viscosity: str = "morris") -> dict[str, str]:
+def choice(kernel: str = "lucy", viscosity: str = "morris",
+           hydrostatic_subtraction: bool = False) -> dict[str, str]:
     """Which style computes the drag, the density and the fluid momentum, and why (run.json's
     `wall_drag`, `density_summation`, `fluid_momentum`)."""
     lib, why = library()
     out = {}
     for key, name in (("wall_drag", "drag"), ("density_summation", "rhosum"),
                       ("fluid_momentum", "sph")):
-        if name != "drag" and kernel != "lucy":
-            out[key] = f"{COMPILED[name]} {kernel} (compiled plugin {lib})"
+        if name != "drag" and (kernel != "lucy" or hydrostatic_subtraction):
+            extra = (" with the hydrostatic subtraction"
+                     if name == "sph" and hydrostatic_subtraction else "")
+            out[key] = f"{COMPILED[name]} {kernel}{extra} (compiled plugin {lib})"
         elif name == "sph" and viscosity != "morris":
             out[key] = "sph/taitwater (stock: Monaghan's viscosity has no compiled style)"
         elif compiled(name):

@@ -38,7 +38,11 @@ DEVIATIONS = [
      "Compressed as the twin's fluid is by its weight (0.3-1.2 %), the same scheme acts as "
      "LOVIS 33-63 mPa s (target 26) and HIVIS 95-100 mPa s (85): the fluids' contrast is 1.6-2.9 "
      "instead of 3.3, smallest at the bottom wall, which damps the fluid effect on wall shear "
-     "(benchmarks/viscosity_pressure.py; docs/engine.md section 4)."),
+     "(benchmarks/viscosity_pressure.py; docs/engine.md section 4). In a pipe loaded by its own "
+     "weight at the DCM's wall shear of 5 1/s the scheme holds a yield stress: it reads 135x "
+     "(LOVIS) and 153x (HIVIS) the fluids' viscosities; the option "
+     "numerics.consistent.hydrostatic_subtraction brings that to +49 % and +5 % but is not the "
+     "default (benchmarks/pipe_flow.py --gravity; docs/engine.md section 7)."),
     ("Convergence", "The default's wall shear is not shown converged to the issue's 5 %: in "
      "two 3-seed ensemble studies (quick, fast wave, LOVIS, fill 0.6) doubling c0 to 10 m/s "
      "raised the contraction-mean bottom-wall shear at segment 2 by 9-14 % (3.5-4.5 standard "

@@ -213,7 +213,7 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
     # a bad DCMDT_COMPILED_STYLES, or a kernel without its plugin, stops here, before anything
     # is written
     lammps_plugin.wanted()
-    lammps_plugin.require(p.numerics.kernel)
+    lammps_plugin.require(p.numerics.kernel, p.numerics.hydrostatic_subtraction)
     out.mkdir(parents=True, exist_ok=True)
     for sub in ("frames", "ovito", "checkpoints"):
         (out / sub).mkdir(exist_ok=True)
@@ -253,7 +253,8 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
               "resumed_from_step": first_step if first_step else None,
               "viscosity_calibration": viscosity_record,
               # which drag, density and momentum styles, and why
-              **lammps_plugin.choice(p.numerics.kernel, p.numerics.viscosity),
+              **lammps_plugin.choice(p.numerics.kernel, p.numerics.viscosity,
+                                      p.numerics.hydrostatic_subtraction),
               "effects": p.effects.active() if p.effects is not None else [],
               "wall_seconds_previous": (prev or {}).get("wall_seconds", 0.0)}
     write_json(rd.run_json, status)

@@ -120,7 +120,7 @@ def power_law_pipe_ratio(n: float) -> float:
 
 def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings: int = 8,
               relax_times: float = 4.0, average_s: float = 1.0, ranks: int = 1,
-              workdir: Path | None = None) -> dict:
+              workdir: Path | None = None, gravity: bool = False) -> dict:
     """Steady body-force-driven flow in a straight pipe built like the twin's lumen: rings of
     `particles_per_ring` wall particles at R + (rc - s/2), ring spacing r0, periodic along x,
     the twin's fluid model (including shear-thinning classes when p.effects.rheology is on).
@@ -131,6 +131,12 @@ def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings:
     `average_s`. Returns the profile, the mean and centreline velocities and their ratio
     (Newtonian 1/2; power law (n+1)/(3n+1)), and the apparent viscosity vs shear rate
     eta(r) = tau(r) / |du/dr| with tau(r) = f r / 2 (an independent rheometer reading).
+
+    `gravity`: the fluid also carries its weight across the pipe (g along -z), as the twin's
+    does: it starts compressed by g R / c0^2, so that its Tait pressure runs from ~0 at the
+    top to ~2 rho g R at the bottom (the twin's bottom pressure at fill 0.8 is 295 Pa at quick),
+    and the hydrostatic subtraction, where the numerics ask for it, takes the top (z = R) as
+    the level of zero pressure.
     """
     from . import rheology
     g, nm, fl = p.geometry, p.numerics, p.fluid
@@ -161,7 +167,8 @@ def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings:
     th = 2 * math.pi * np.arange(ppr) / ppr
     wall = np.array([(i * r0, Rp * math.cos(a), Rp * math.sin(a))
                      for i in range(length_rings) for a in th])
-    fluid_mass = fl.rho0_kg_m3 * s * s * sx * p.numerics.fluid_mass_factor
+    squeeze = 1.0 + (fl.gravity_m_s2 * R / nm.c0_m_s ** 2 if gravity else 0.0)
+    fluid_mass = fl.rho0_kg_m3 * s * s * sx * p.numerics.fluid_mass_factor * squeeze
     wall_mass = fl.rho0_kg_m3 * (2 * math.pi * Rp / ppr * r0) * rc   # = lammps_input.wall_sph_mass
     classes = rheology.classes_for(p)
     n_types = 4 + (classes.n - 1 if classes else 0)
@@ -183,10 +190,11 @@ def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings:
              "read_data pipe.data", "comm_modify vel yes"]
     if classes:
         lines.append("fix rheo_strain all property/atom d_Dxx d_Dyy d_Dzz d_Dxy d_Dxz d_Dyz")
-    lines += lammps_plugin.load_lines() + lammps_input.pair_section(p)
+    lines += lammps_plugin.load_lines() + lammps_input.pair_section(p, R if gravity else None)
     lines += [lammps_input.neighbor_line(nm), "neigh_modify exclude type 4 4",
               f"group fluid type {fluid_types}", f"timestep {nm.dt_s:.10g}",
               "fix integrate fluid sph", "fix push fluid addforce v_fx 0.0 0.0",
+              *([f"fix weight fluid gravity {fl.gravity_m_s2} vector 0 0 -1"] if gravity else []),
               "thermo_style custom step", f"thermo {out_every * 20}"]
     lines.insert(lines.index("fix integrate fluid sph"), f"variable fx atom mass*{accel:.10g}")
     # start from the Poiseuille profile of the wall's viscosity: the transient that remains is
@@ -249,6 +257,8 @@ def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings:
             "n": n_, "wall_shear_rate_target_s": wall_shear_rate_s,
             "body_force_n_m3": f_vol, "relax_s": steps_relax * nm.dt_s, "average_s": average_s,
             "u_mean_m_s": u_mean, "u_centre_m_s": u_max, "ratio": u_mean / u_max,
+            # Poiseuille's mean velocity f R^2 / (8 eta), solved for eta (the wall's slip in it)
+            "viscosity_from_mean_pa_s": f_vol * R * R / (8.0 * u_mean) if u_mean > 0 else None,
             "ratio_expected": power_law_pipe_ratio(n_),
             "profile_r_m": mid.tolist(), "profile_u_m_s": prof.tolist(),
             "shear_rate_s": np.abs(dudr).tolist(), "apparent_viscosity_pa_s": eta_app.tolist(),

@@ -29,14 +29,20 @@ def test_invalid_config_names_key_value_and_allowed(overrides, words):
         assert w in str(err.value), (w, str(err.value))
 
 
-def test_wendland_kernel_needs_morris_viscosity_and_summation_density():
-    """The kernel lives in the plugin's density and Morris momentum styles only: the paper's
-    numerics (Monaghan's viscosity) with it must stop at the config, not in LAMMPS."""
+@pytest.mark.parametrize("key, value, words", [
+    ("kernel", "wendland", ("numerics.paper.kernel", "'wendland'", "'monaghan'", "'lucy'")),
+    ("hydrostatic_subtraction", True,
+     ("numerics.paper.hydrostatic_subtraction", "True", "'monaghan'", "False")),
+])
+def test_plugin_numerics_need_morris_viscosity_and_summation_density(key, value, words):
+    """Wendland's kernel and the hydrostatic subtraction live in the plugin's density and
+    Morris momentum styles only: the paper's numerics (Monaghan's viscosity) with either must
+    stop at the config, not in LAMMPS."""
     cfg = load_config("test", {"run": {"numerics": "paper"},
-                               "numerics": {"paper": {"kernel": "wendland"}}})
+                               "numerics": {"paper": {key: value}}})
     with pytest.raises(ConfigError) as err:
         resolve(cfg)
-    for w in ("numerics.paper.kernel", "'wendland'", "'monaghan'", "'lucy'"):
+    for w in words:
         assert w in str(err.value), (w, str(err.value))
 
 

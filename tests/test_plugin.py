@@ -231,3 +231,63 @@ def test_wendland_density_and_pressure_force_match_their_formulas(tmp_path):
     coef = -m * m * (p[:, None] / rho_ref[:, None] ** 2 + p[None, :] / rho_ref[None, :] ** 2)
     f_ref = (np.where(inside, coef * dW, 0.0)[:, :, None] * unit).sum(axis=1)
     assert np.abs(force - f_ref).max() < 1e-6 * np.abs(f_ref).max()
+
+
+@pytest.mark.lammps
+def test_hydrostatic_subtraction_forces_match_their_formula(tmp_path):
+    """`dcmdt/sph lucy hydro GX GY GZ C` against its formula evaluated here: the jittered
+    lattice of the Wendland test (216 particles at rest), periodic in x and y but not along
+    gravity (-z; a hydrostatic field has no periodic image), Lucy's kernel, the level mid-box.
+    F_i = -sum_j m^2 ((p_i - h_i)/rho_i^2 + (p_j - h_j)/rho_j^2)
+    W'(r_ij) e_ij - m rho0 g / rho_i, with h = rho0 (g . x + C) at each particle's own position
+    (a periodic neighbour's image where it is seen) and rho the densities LAMMPS used (dumped).
+    Tolerance 1e-6 of the largest force (W' by central differences); the hydrostatic part moves
+    the forces by far more (checked), so a wrong sign, level or body term fails."""
+    s, n, rho0, c0, grav = 0.004, 6, 1017.0, 5.0, 9.81
+    H, m = 2.4 * s, rho0 * s ** 3
+    L = n * s
+    C = grav * 0.5 * L                                   # the level mid-box
+    lib, why = lammps_plugin.library()
+    assert lib is not None, why
+    dump = tmp_path / "h.txt"
+    (tmp_path / "h.lmp").write_text("\n".join([
+        "units si", "atom_style sph", "boundary p p f", f"plugin load {lib}",
+        f"lattice sc {s}", f"region box block 0 {n} 0 {n} -1 {n + 1}", "create_box 1 box",
+        f"region fill block 0 {n} 0 {n} 0 {n - 0.5}", "create_atoms 1 region fill", f"mass 1 {m:.17g}", f"set group all sph/rho {rho0}",
+        f"displace_atoms all random {0.1 * s} {0.1 * s} {0.1 * s} 2026 units box",
+        "comm_modify vel yes", f"neighbor {0.1 * H} bin",
+        f"pair_style hybrid/overlay dcmdt/rhosum 1 dcmdt/sph lucy hydro 0 0 {-grav} {C:.17g}",
+        f"pair_coeff 1 1 dcmdt/rhosum {H:.17g}",
+        f"pair_coeff 1 1 dcmdt/sph {rho0} {c0} 0.026 {H:.17g}",
+        "compute rho all sph/rho/atom", "run 0",
+        f"write_dump all custom {dump.name} id x y z c_rho fx fy fz modify sort id "
+        "format float %.17g", ""]))
+    proc = subprocess.run(lammps_env.command("h.lmp", "h.log", 1), cwd=tmp_path,
+                          env=lammps_env.environment(), capture_output=True, text=True)
+    assert proc.returncode == 0 and dump.exists(), proc.stdout[-2000:]
+    d = np.loadtxt(dump, skiprows=9)
+    x, rho, force = d[:, 1:4], d[:, 4], d[:, 5:8]
+    sep = x[:, None, :] - x[None, :, :]
+    sep[:, :, :2] -= L * np.round(sep[:, :, :2] / L)    # minimum image in x, y (H < L / 2)
+    r = np.linalg.norm(sep, axis=2)
+    K = kernels.normalisation_3d(kernels.lucy)
+    W = lambda rr: K * kernels.lucy(rr / H) / H ** 3
+    off = ~np.eye(len(x), dtype=bool)
+    inside = off & (r < H)
+    p = c0 ** 2 * rho0 / 7 * ((rho / rho0) ** 7 - 1)
+    h_own = rho0 * (-grav * x[:, 2] + C)
+    h_seen = rho0 * (-grav * x[None, :, 2] + C)         # z has no images
+    step = 1e-6 * H
+    dW = (W(r + step) - W(r - step)) / (2 * step)
+    unit = np.divide(sep, r[:, :, None], out=np.zeros_like(sep), where=inside[:, :, None])
+
+    def reference(h_i, h_j, body):
+        coef = -m * m * ((p - h_i)[:, None] / rho[:, None] ** 2
+                         + (p[None, :] - h_j) / rho[None, :] ** 2)
+        f = (np.where(inside, coef * dW, 0.0)[:, :, None] * unit).sum(axis=1)
+        f[:, 2] += body * m * rho0 * grav / rho
+        return f
+    f_ref = reference(h_own, h_seen, 1.0)
+    assert np.abs(force - f_ref).max() < 1e-6 * np.abs(f_ref).max()
+    f_plain = reference(np.zeros_like(h_own), np.zeros_like(h_seen), 0.0)
+    assert np.abs(f_plain - f_ref).max() > 1e-2 * np.abs(f_ref).max()

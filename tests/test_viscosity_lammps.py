@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from dcmdt.config import load_config, resolve
-from dcmdt.verification import kolmogorov_viscosity
+from dcmdt.verification import kolmogorov_viscosity, pipe_flow
 
 pytestmark = pytest.mark.lammps
 
@@ -30,3 +30,20 @@ def test_paper_numerics_viscosity_is_reported_not_assumed():
     p = resolve(load_config("quick", {"run": {"numerics": "paper", "fluid": "HIVIS"}}))
     r = kolmogorov_viscosity(p, spin_up_decay_times=1.0, average_decay_times=0.5, ranks=2)
     assert 0 < r["viscosity_effective_pa_s"] < 10 * p.fluid.viscosity_pa_s
+
+
+def test_pipe_loaded_by_its_weight_flows_with_the_hydrostatic_subtraction():
+    """A pipe of LOVIS carrying its own weight across it (g along -z, the twin's state: 0 Pa at
+    the top to ~2 rho g R at the bottom), driven at the DCM's wall shear of 5 1/s: with
+    `hydrostatic_subtraction` it flows like a fluid. Answer known independently: Poiseuille's
+    mean velocity f R^2 / (8 eta) and u_mean / u_max = 1/2. Measured 2026-12-22: eta from the mean
+    38.7 mPa s (target 26; 22.0 in the unloaded pipe, whose wall slips: u_mean/u_max 0.63), the
+    ratio 0.38; the default scheme in the same loaded pipe reads 3.5 Pa s and 0.18 (its particle
+    arrangement holds a yield stress, docs/engine.md 7). Bounds: eta within a factor 2 of the
+    fluid's, the ratio >= 0.3 (a plug, or a yield stress, is below both by far)."""
+    hydro = {"consistent": {"hydrostatic_subtraction": True}}
+    p = resolve(load_config("quick", {"run": {"fluid": "LOVIS"}, "numerics": hydro}))
+    r = pipe_flow(p, gravity=True)
+    eta = p.fluid.viscosity_pa_s
+    assert 0.5 * eta < r["viscosity_from_mean_pa_s"] < 2.0 * eta
+    assert r["ratio"] >= 0.3

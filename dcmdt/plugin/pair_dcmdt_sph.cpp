@@ -1,7 +1,7 @@
 /* dcmdt: the fluid momentum of sph/taitwater/morris (3d) with a choice of kernel, as a LAMMPS
    plugin pair style (docs/engine.md 7).
 
-   pair_style dcmdt/sph KERNEL          KERNEL: lucy | wendland
+   pair_style dcmdt/sph KERNEL [hydro GX GY GZ C]     KERNEL: lucy | wendland
    pair_coeff I J rho0 c0 eta_Morris h
 
    Tait pressure p = B ((rho/rho0)^7 - 1), B = c0^2 rho0 / 7; pressure force
@@ -15,7 +15,20 @@
    transform negative at k h = 10.2) has in 3D (dcmdt.kernels). As in the stock style, wfd is
    dW/dr / r:
      Lucy      -105 * 12 / (16 pi) (h - r)^2 / h^7 = -25.0669... (h - r)^2 / h^7
-     Wendland  -21 * 20 / (2 pi)   (h - r)^3 / h^8 = -66.8450... (h - r)^3 / h^8 */
+     Wendland  -21 * 20 / (2 pi)   (h - r)^3 / h^8 = -66.8450... (h - r)^3 / h^8
+
+   `hydro GX GY GZ C` (the hydrostatic subtraction, docs/engine.md 7): the pair forces take the
+   pressure p - p_h, p_h = rho0 (g . x + C) the hydrostatic state of a fluid at rest below the
+   level C / |g| (0 there, rho0 |g| depth below it; negative above), and each particle gets the
+   force of that state's gradient exactly, -m_i rho0 g / rho_i; with fix gravity's m_i g the
+   sum is the continuum's -grad p / rho + g for any p. The pair term stays antisymmetric
+   (momentum is conserved; the exact term is a body force like gravity). What it changes: a
+   uniform positive pressure acts on the particle arrangement as the pair potential
+   2 m^2 p / rho^2 W (a shear modulus of the order of p); under gravity the twin's fluid carries
+   0-300 Pa, about 1e3 x its viscous stresses, so at rest it holds a yield stress and a pipe of
+   it, loaded by its own weight, barely flows (measured). Subtracting the hydrostatic part
+   leaves the dynamic pressure, of the order of the flow's stresses. Without `hydro`, p_h = 0
+   and the arithmetic is the stock style's (x - 0.0 is x). */
 
 #include "dcmdt_pair.h"
 
@@ -67,7 +80,11 @@ class PairDcmdtSph : public dcmdt::PairBase {
       const double imass = mass[itype];
       double tmp = rho[i] / rho0[itype];
       double fi = tmp * tmp * tmp;
-      fi = B[itype] * (fi * fi * tmp - 1.0) / (rho[i] * rho[i]);
+      fi = (B[itype] * (fi * fi * tmp - 1.0) - hydro_p(itype, x[i])) / (rho[i] * rho[i]);
+      if (hydro) {                          // the hydrostatic state's gradient, exactly
+        const double w = -imass * rho0[itype] / rho[i];
+        f[i][0] += w * g[0]; f[i][1] += w * g[1]; f[i][2] += w * g[2];
+      }
       for (int jj = 0; jj < jnum; jj++) {
         const int j = jlist[jj] & NEIGHMASK;
         const double delx = xtmp - x[j][0];
@@ -87,7 +104,7 @@ class PairDcmdtSph : public dcmdt::PairBase {
             wfd = -25.066903536973515383e0 * wfd * wfd * ihsq * ihsq * ihsq * ih;
           tmp = rho[j] / rho0[jtype];
           double fj = tmp * tmp * tmp;
-          fj = B[jtype] * (fj * fj * tmp - 1.0) / (rho[j] * rho[j]);
+          fj = (B[jtype] * (fj * fj * tmp - 1.0) - hydro_p(jtype, x[j])) / (rho[j] * rho[j]);
           const double velx = vxtmp - v[j][0];
           const double vely = vytmp - v[j][1];
           const double velz = vztmp - v[j][2];
@@ -117,9 +134,13 @@ class PairDcmdtSph : public dcmdt::PairBase {
   }
   void settings(int narg, char **arg) override
   {
-    if (narg != 1 || (strcmp(arg[0], "lucy") != 0 && strcmp(arg[0], "wendland") != 0))
-      error->all(FLERR, "pair_style dcmdt/sph takes one argument: lucy or wendland");
+    if ((narg != 1 && narg != 6) || (strcmp(arg[0], "lucy") != 0 && strcmp(arg[0], "wendland") != 0)
+        || (narg == 6 && strcmp(arg[1], "hydro") != 0))
+      error->all(FLERR, "pair_style dcmdt/sph lucy|wendland [hydro GX GY GZ C]");
     wendland = strcmp(arg[0], "wendland") == 0;
+    hydro = narg == 6;
+    for (int k = 0; k < 3; k++) g[k] = hydro ? utils::numeric(FLERR, arg[2 + k], false, lmp) : 0.0;
+    level = hydro ? utils::numeric(FLERR, arg[5], false, lmp) : 0.0;
   }
   void coeff(int narg, char **arg) override
   {
@@ -153,7 +174,13 @@ class PairDcmdtSph : public dcmdt::PairBase {
     return cut[i][j];
   }
  private:
-  int wendland = 0;
+  int wendland = 0, hydro = 0;
+  double g[3] = {0.0, 0.0, 0.0}, level = 0.0;
+  // the hydrostatic state's pressure at x (0 without `hydro`)
+  double hydro_p(int t, const double *xp) const
+  {
+    return hydro ? rho0[t] * (g[0] * xp[0] + g[1] * xp[1] + g[2] * xp[2] + level) : 0.0;
+  }
   double **cut = nullptr, **viscosity = nullptr;
   double *rho0 = nullptr, *B = nullptr;
 };
