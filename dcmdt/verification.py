@@ -138,7 +138,12 @@ def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings:
     and the hydrostatic subtraction, where the numerics ask for it, takes the top (z = R) as
     the level of zero pressure.
     """
+    import dataclasses
+
     from . import rheology
+    if gravity:      # across the pipe, whatever the twin's tilt: the subtraction's g is this one
+        p = dataclasses.replace(p, fluid=dataclasses.replace(p.fluid,
+                                                             gravity_direction=(0.0, 0.0, -1.0)))
     g, nm, fl = p.geometry, p.numerics, p.fluid
     R, r0, ppr, s = g.lumen_radius_m, g.ring_spacing_m, g.particles_per_ring, nm.fluid_spacing_m
     rc = nm.wall_cutoff_m
