@@ -180,6 +180,32 @@ def test_compiled_lucy_momentum_gives_the_stock_forces_to_the_last_bit(wave_run)
         assert np.array_equal(ours, stock), (ranks, np.abs(ours - stock).max())
 
 
+def _one_evaluation_at_rest(tmp_path, name: str, boundary: str, box: list[str],
+                            pair_style: str, s: float, m: float, rho0: float, c0: float,
+                            H: float):
+    """One force evaluation of the plugin's `dcmdt/rhosum 1 ...` + `dcmdt/sph ...` on a simple
+    cubic lattice of spacing s (made by the `box` lines) jittered by 0.1 s (seed 2026), at
+    rest: the positions, the densities and the forces LAMMPS used, in id order."""
+    lib, why = lammps_plugin.library()
+    assert lib is not None, why
+    dump = tmp_path / f"{name}.txt"
+    (tmp_path / f"{name}.lmp").write_text("\n".join([
+        "units si", "atom_style sph", f"boundary {boundary}", f"plugin load {lib}",
+        f"lattice sc {s}", *box, f"mass 1 {m:.17g}", f"set group all sph/rho {rho0}",
+        f"displace_atoms all random {0.1 * s} {0.1 * s} {0.1 * s} 2026 units box",
+        "comm_modify vel yes", f"neighbor {0.1 * H} bin", pair_style,
+        f"pair_coeff 1 1 dcmdt/rhosum {H:.17g}",
+        f"pair_coeff 1 1 dcmdt/sph {rho0} {c0} 0.026 {H:.17g}",
+        "compute rho all sph/rho/atom", "run 0",
+        f"write_dump all custom {dump.name} id x y z c_rho fx fy fz modify sort id "
+        "format float %.17g", ""]))
+    proc = subprocess.run(lammps_env.command(f"{name}.lmp", f"{name}.log", 1), cwd=tmp_path,
+                          env=lammps_env.environment(), capture_output=True, text=True)
+    assert proc.returncode == 0 and dump.exists(), proc.stdout[-2000:]
+    d = np.loadtxt(dump, skiprows=9)
+    return d[:, 1:4], d[:, 4], d[:, 5:8]
+
+
 @pytest.mark.lammps
 def test_wendland_density_and_pressure_force_match_their_formulas(tmp_path):
     """The Wendland kernel of `dcmdt/rhosum ... wendland` and `dcmdt/sph wendland` against the
@@ -193,26 +219,11 @@ def test_wendland_density_and_pressure_force_match_their_formulas(tmp_path):
     constant, power of H or sign is off by orders of magnitude."""
     s, n, rho0, c0 = 0.004, 6, 1017.0, 5.0
     H, m = 2.4 * s, rho0 * s ** 3
-    lib, why = lammps_plugin.library()
-    assert lib is not None, why
-    dump = tmp_path / "w.txt"
-    (tmp_path / "w.lmp").write_text("\n".join([
-        "units si", "atom_style sph", "boundary p p p", f"plugin load {lib}",
-        f"lattice sc {s}", f"region box block 0 {n} 0 {n} 0 {n}", "create_box 1 box",
-        "create_atoms 1 box", f"mass 1 {m:.17g}", f"set group all sph/rho {rho0}",
-        f"displace_atoms all random {0.1 * s} {0.1 * s} {0.1 * s} 2026 units box",
-        "comm_modify vel yes", f"neighbor {0.1 * H} bin",
+    x, rho, force = _one_evaluation_at_rest(
+        tmp_path, "w", "p p p",
+        [f"region box block 0 {n} 0 {n} 0 {n}", "create_box 1 box", "create_atoms 1 box"],
         "pair_style hybrid/overlay dcmdt/rhosum 1 wendland dcmdt/sph wendland",
-        f"pair_coeff 1 1 dcmdt/rhosum {H:.17g}",
-        f"pair_coeff 1 1 dcmdt/sph {rho0} {c0} 0.026 {H:.17g}",
-        "compute rho all sph/rho/atom", "run 0",
-        f"write_dump all custom {dump.name} id x y z c_rho fx fy fz modify sort id "
-        "format float %.17g", ""]))
-    proc = subprocess.run(lammps_env.command("w.lmp", "w.log", 1), cwd=tmp_path,
-                          env=lammps_env.environment(), capture_output=True, text=True)
-    assert proc.returncode == 0 and dump.exists(), proc.stdout[-2000:]
-    d = np.loadtxt(dump, skiprows=9)
-    x, rho, force = d[:, 1:4], d[:, 4], d[:, 5:8]
+        s, m, rho0, c0, H)
     L = n * s
     sep = x[:, None, :] - x[None, :, :]
     sep -= L * np.round(sep / L)                        # minimum image (H < L / 2)
@@ -240,33 +251,19 @@ def test_hydrostatic_subtraction_forces_match_their_formula(tmp_path):
     gravity (-z; a hydrostatic field has no periodic image), Lucy's kernel, the level mid-box.
     F_i = -sum_j m^2 ((p_i - h_i)/rho_i^2 + (p_j - h_j)/rho_j^2)
     W'(r_ij) e_ij - m rho0 g / rho_i, with h = rho0 (g . x + C) at each particle's own position
-    (a periodic neighbour's image where it is seen) and rho the densities LAMMPS used (dumped).
+    (its x, y images have the same) and rho the densities LAMMPS used (dumped).
     Tolerance 1e-6 of the largest force (W' by central differences); the hydrostatic part moves
     the forces by far more (checked), so a wrong sign, level or body term fails."""
     s, n, rho0, c0, grav = 0.004, 6, 1017.0, 5.0, 9.81
     H, m = 2.4 * s, rho0 * s ** 3
     L = n * s
     C = grav * 0.5 * L                                   # the level mid-box
-    lib, why = lammps_plugin.library()
-    assert lib is not None, why
-    dump = tmp_path / "h.txt"
-    (tmp_path / "h.lmp").write_text("\n".join([
-        "units si", "atom_style sph", "boundary p p f", f"plugin load {lib}",
-        f"lattice sc {s}", f"region box block 0 {n} 0 {n} -1 {n + 1}", "create_box 1 box",
-        f"region fill block 0 {n} 0 {n} 0 {n - 0.5}", "create_atoms 1 region fill", f"mass 1 {m:.17g}", f"set group all sph/rho {rho0}",
-        f"displace_atoms all random {0.1 * s} {0.1 * s} {0.1 * s} 2026 units box",
-        "comm_modify vel yes", f"neighbor {0.1 * H} bin",
+    x, rho, force = _one_evaluation_at_rest(
+        tmp_path, "h", "p p f",
+        [f"region box block 0 {n} 0 {n} -1 {n + 1}", "create_box 1 box",
+         f"region fill block 0 {n} 0 {n} 0 {n - 0.5}", "create_atoms 1 region fill"],
         f"pair_style hybrid/overlay dcmdt/rhosum 1 dcmdt/sph lucy hydro 0 0 {-grav} {C:.17g}",
-        f"pair_coeff 1 1 dcmdt/rhosum {H:.17g}",
-        f"pair_coeff 1 1 dcmdt/sph {rho0} {c0} 0.026 {H:.17g}",
-        "compute rho all sph/rho/atom", "run 0",
-        f"write_dump all custom {dump.name} id x y z c_rho fx fy fz modify sort id "
-        "format float %.17g", ""]))
-    proc = subprocess.run(lammps_env.command("h.lmp", "h.log", 1), cwd=tmp_path,
-                          env=lammps_env.environment(), capture_output=True, text=True)
-    assert proc.returncode == 0 and dump.exists(), proc.stdout[-2000:]
-    d = np.loadtxt(dump, skiprows=9)
-    x, rho, force = d[:, 1:4], d[:, 4], d[:, 5:8]
+        s, m, rho0, c0, H)
     sep = x[:, None, :] - x[None, :, :]
     sep[:, :, :2] -= L * np.round(sep[:, :, :2] / L)    # minimum image in x, y (H < L / 2)
     r = np.linalg.norm(sep, axis=2)
