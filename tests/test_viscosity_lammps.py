@@ -40,7 +40,8 @@ def test_pipe_loaded_by_its_weight_flows_with_the_hydrostatic_subtraction():
     38.7 mPa s (target 26; 22.0 in the unloaded pipe, whose wall slips: u_mean/u_max 0.63), the
     ratio 0.38; the default scheme in the same loaded pipe reads 3.5 Pa s and 0.18 (its particle
     arrangement holds a yield stress, docs/engine.md 7). Bounds: eta within a factor 2 of the
-    fluid's, the ratio >= 0.3 (a plug, or a yield stress, is below both by far)."""
+    fluid's, the ratio >= 0.3 (the yielding default fails both by far; a plug sliding on the
+    wall would read an eta far below the fluid's)."""
     hydro = {"consistent": {"hydrostatic_subtraction": True}}
     p = resolve(load_config("quick", {"run": {"fluid": "LOVIS"}, "numerics": hydro}))
     r = pipe_flow(p, gravity=True)
