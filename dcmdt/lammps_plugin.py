@@ -155,9 +155,11 @@ def choice(kernel: str = "lucy", viscosity: str = "morris",
     for key, name in (("wall_drag", "drag"), ("density_summation", "rhosum"),
                       ("fluid_momentum", "sph")):
         if name != "drag" and (kernel != "lucy" or hydrostatic_subtraction):
+            # the density's Lucy scheme sums sph/rhosum's quartic kernel: no kernel named
+            named = f" {kernel}" if name == "sph" or kernel != "lucy" else ""
             extra = (" with the hydrostatic subtraction"
                      if name == "sph" and hydrostatic_subtraction else "")
-            out[key] = f"{COMPILED[name]} {kernel}{extra} (compiled plugin {lib})"
+            out[key] = f"{COMPILED[name]}{named}{extra} (compiled plugin {lib})"
         elif name == "sph" and viscosity != "morris":
             out[key] = "sph/taitwater (stock: Monaghan's viscosity has no compiled style)"
         elif compiled(name):
