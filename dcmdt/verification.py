@@ -199,7 +199,8 @@ def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings:
     lines += [lammps_input.neighbor_line(nm), "neigh_modify exclude type 4 4",
               f"group fluid type {fluid_types}", f"timestep {nm.dt_s:.10g}",
               "fix integrate fluid sph", "fix push fluid addforce v_fx 0.0 0.0",
-              *([f"fix weight fluid gravity {fl.gravity_m_s2} vector 0 0 -1"] if gravity else []),
+              *([f"fix weight fluid gravity {fl.gravity_m_s2} vector "
+                 + " ".join(f"{c:g}" for c in fl.gravity_direction)] if gravity else []),
               "thermo_style custom step", f"thermo {out_every * 20}"]
     lines.insert(lines.index("fix integrate fluid sph"), f"variable fx atom mass*{accel:.10g}")
     # start from the Poiseuille profile of the wall's viscosity: the transient that remains is
