@@ -8,6 +8,8 @@ Prints JSON.
         --length-rings 6                     # tests/test_rheology_lammps.py's flow, for LOVIS
     python benchmarks/pipe_flow.py --fluid LOVIS --gravity      # the fluid carries its weight
     python benchmarks/pipe_flow.py --fluid LOVIS --gravity --hydrostatic-subtraction
+    python benchmarks/pipe_flow.py --fluid LOVIS --gravity --hydrostatic-subtraction \
+        --set 'numerics.consistent.morris_viscosity_pa_s={LOVIS: 0.0085, HIVIS: 0.0595}'
 
 `viscosity_from_mean_pa_s` is Poiseuille's mean velocity solved for the viscosity (the wall's
 slip included): with `--gravity` the default scheme's reads ~100x the fluid's at the DCM's wall
@@ -22,7 +24,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from dcmdt.config import load_config, resolve  # noqa: E402
+from dcmdt.config import load_config, merge_overrides, resolve, set_override  # noqa: E402
 from dcmdt.effects import effect_override  # noqa: E402
 from dcmdt.verification import pipe_flow, pipe_params  # noqa: E402
 
@@ -41,10 +43,14 @@ def main() -> None:
                     help="the fluid carries its weight across the pipe, as the twin's does")
     ap.add_argument("--hydrostatic-subtraction", action="store_true",
                     help="numerics.consistent.hydrostatic_subtraction: true")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="any config key, as `dcmdt simulate --set` (repeatable)")
     args = ap.parse_args()
     effects = effect_override(f"rheology={args.rheology}")
     if args.hydrostatic_subtraction:
         effects["numerics"] = {"consistent": {"hydrostatic_subtraction": True}}
+    for item in args.set:
+        effects = merge_overrides(effects, set_override(item))
     if args.spacing is None:
         p = resolve(load_config("quick", {"run": {"fluid": args.fluid}, **effects}))
     else:

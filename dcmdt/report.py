@@ -42,7 +42,20 @@ DEVIATIONS = [
      "weight at the DCM's wall shear of 5 1/s the scheme holds a yield stress: it reads 135x "
      "(LOVIS) and 153x (HIVIS) the fluids' viscosities; the option "
      "numerics.consistent.hydrostatic_subtraction brings that to +49 % and +5 % but is not the "
-     "default (benchmarks/pipe_flow.py --gravity; docs/engine.md section 7)."),
+     "default (benchmarks/pipe_flow.py --gravity; docs/engine.md section 7). What it changes "
+     "in this study (quick profile, one run per design point, measured 2026-12-22; "
+     "benchmarks/compare_metrics.py): with the subtraction the twin's bottom-wall shear rates "
+     "fall to 0.4x (median over the design points and slices), its backflow peaks grow 1.26x, "
+     "its USP II equivalents fall from 4-14 to 2.7-5.5 rpm, and the viscosity effect on the "
+     "ANOVA's response falls from -0.62 1/s (p = 0.003) to -0.09 1/s (p = 0.10) while the "
+     "speed effect stays significant: the default twin's agreement with the paper's finding "
+     "that viscosity lowers the wall shear rests on the yield stress, not on the fluids' "
+     "viscosities. With a wall that follows its prescribed displacement whatever the load, a "
+     "flow at Reynolds numbers of about 5-15 (1 cm/s across the 4 cm lumen) has modest "
+     "inertia, and in the Stokes limit its velocities would not depend on the viscosity at "
+     "all; a viscosity effect in the DCM "
+     "would come from its water-driven membrane yielding to the more viscous fluid (not "
+     "modelled)."),
     ("Convergence", "The default's wall shear is not shown converged to the issue's 5 %: in "
      "two 3-seed ensemble studies (quick, fast wave, LOVIS, fill 0.6) doubling c0 to 10 m/s "
      "raised the contraction-mean bottom-wall shear at segment 2 by 9-14 % (3.5-4.5 standard "
@@ -174,8 +187,17 @@ def _why(a: dict, effects: dict) -> str:
     return (" Why: " + " ".join(out)) if out else ""
 
 
-def _findings(result: dict, conditions: pd.DataFrame) -> list[str]:
-    """The paper's qualitative findings, checked against ours (numbers from the results)."""
+def _run_numerics(marker: dict) -> dict:
+    """The resolved numerics of the twin run a workflow marker names (its run.json; the marker
+    holds the run's summary, not its parameters)."""
+    run_json = Path(marker["run_dir"]) / "run.json"
+    return json.loads(run_json.read_text()).get("parameters", {}).get("numerics", {})
+
+
+def _findings(result: dict, conditions: pd.DataFrame, yield_stress: bool = False) -> list[str]:
+    """The paper's qualitative findings, checked against ours (numbers from the results).
+    `yield_stress`: the twin's runs were made without the hydrostatic subtraction, so their
+    fluid holds a yield stress under its weight (docs/engine.md section 7)."""
     out = []
     for src in ("twin", "measured"):
         a = result["anova"][src]
@@ -190,7 +212,11 @@ def _findings(result: dict, conditions: pd.DataFrame) -> list[str]:
                    f"viscosity effect {visc['effect']:+.3g} 1/s (p = {visc['p']:.3g}); "
                    f"speed effect {a['speed']['effect']:+.3g} (p = {a['speed']['p']:.3g}); "
                    f"fill effect {a['fill']['effect']:+.3g} (p = {a['fill']['p']:.3g}) — {verdict}."
-                   + _why(a, result["main_effects"][src]))
+                   + _why(a, result["main_effects"][src])
+                   + (" Caution: this twin's fluid holds a yield stress under its weight, and "
+                      "without it the viscosity effect all but vanishes (deviation 'Viscosity "
+                      "under the fluid's weight')." if src == "twin" and yield_stress
+                      and visc["p"] < 0.05 and visc["effect"] < 0 else ""))
     for prefix, label in (("", "twin"), ("measured_", "measured")):
         col = f"{prefix}peak_backflow_cm_s"
         fast = conditions.loc[conditions.speed == "fast", col].abs().mean()
@@ -213,11 +239,15 @@ def build(out_html: Path, result: dict, tss: pd.DataFrame, metric_dirs: dict, ru
     slices = workflow_cfg["slices"]
     seg = workflow_cfg["response_segment"]
     conditions = pd.DataFrame(result["conditions"])
+    numerics = {name: _run_numerics(json.loads(Path(marker).read_text()))
+                for name, marker in run_markers.items()}
     parts = [f"<h1>dcmdt validation report — profile <code>{html.escape(profile)}</code></h1>",
              "<p>The paper's 2<sup>3</sup> validation study (Schütt et al. 2022): wave speed × "
              "fluid × fill, twin (baseline) against a measured data set per design point. "
              f"Response of the ANOVA: {html.escape(result['response'])}.</p>",
-             "<h2>Findings</h2><ul>" + "".join(f"<li>{f}</li>" for f in _findings(result, conditions))
+             "<h2>Findings</h2><ul>" + "".join(f"<li>{f}</li>" for f in _findings(
+                 result, conditions, yield_stress=not all(
+                     n.get("hydrostatic_subtraction") for n in numerics.values())))
              + "</ul>"]
     if result.get("skipped"):
         parts.append("<h2>Skipped</h2><ul>" + "".join(f"<li>{html.escape(s)}</li>"
@@ -288,7 +318,8 @@ def build(out_html: Path, result: dict, tss: pd.DataFrame, metric_dirs: dict, ru
                      "seed": m.get("seed"), "wall s": m.get("wall_seconds"),
                      "density dev.": m.get("max_density_deviation"),
                      "clustered": m.get("clustered_particle_fraction"),
-                     "kernel": m.get("parameters", {}).get("numerics", {}).get("kernel", "lucy"),
+                     "kernel": numerics[name].get("kernel", "lucy"),
+                     "hydrostatic subtraction": bool(numerics[name].get("hydrostatic_subtraction")),
                      "code": (m.get("code_version") or "")[:12], "LAMMPS": m.get("lammps_version"),
                      "data noise seed": dm.get("provenance", {}).get("noise_seed")})
     parts.append(f"<h2>Provenance</h2><p>workflow config hash <code>{config_hash}</code>, "
