@@ -15,6 +15,9 @@ not counted. Medians over `--repeat` runs. Extrapolations:
     python benchmarks/engine.py --cases pairs --repeat 3   # where the pair forces' time goes
     python benchmarks/engine.py --cases target    # issue 2's target, end to end (~4-7 min)
     python benchmarks/engine.py --cases halflist --repeat 3  # half-list density vs stock (~4 min)
+    python benchmarks/engine.py --cases target --set numerics.consistent.h_over_spacing=2.0
+                                # a config key changed in the measured runs (quick/paper/target)
+    python benchmarks/engine.py --cases paper --numerics consistent   # one numerics set only
 
 The target case makes the run issue 2's target names (60 s of slow wave on `quick`, LOVIS,
 fill 0.6, two ranks, the default settling: `quick_60s_wall_s` against 180 s), end to end, and
@@ -119,7 +122,13 @@ def main() -> None:
                     default="all")
     ap.add_argument("--wave", type=float, default=1.0, help="simulated seconds of wave per case")
     ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--numerics", choices=("both", "paper", "consistent"), default="both",
+                    help="the numerics sets of the quick/paper/all cases")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a config key for the measured runs of the quick/paper/all/target "
+                         "cases, as `dcmdt simulate --set` (not the target's reference run)")
     args = ap.parse_args()
+    sets = tuple(x for item in args.set for x in ("--set", item))
     if args.cases == "rheology":
         rheology_cost(args)
         return
@@ -130,7 +139,7 @@ def main() -> None:
         pairs_cost(args)
         return
     if args.cases == "target":
-        target_cost()
+        target_cost(sets)
         return
     if args.cases == "halflist":
         halflist_cost(args)
@@ -139,9 +148,10 @@ def main() -> None:
     results = []
     with tempfile.TemporaryDirectory() as tmp:
         for profile in profiles:
-            for numerics in ("paper", "consistent"):
+            for numerics in (("paper", "consistent") if args.numerics == "both"
+                             else (args.numerics,)):
                 for ranks in (1, 2):
-                    reps = [run_case(profile, numerics, ranks, args.wave, Path(tmp))
+                    reps = [run_case(profile, numerics, ranks, args.wave, Path(tmp), extra=sets)
                             for _ in range(args.repeat)]
                     ok = [r for r in reps if r["status"] == "complete"]
                     best = dict(ok[0] if ok else reps[0])
@@ -161,8 +171,8 @@ def main() -> None:
         if ("consistent", 1) in by and ("consistent", 2) in by:
             ratios[f"{profile}_consistent_speedup_2_ranks"] = round(
                 by[("consistent", 1)]["ms_per_step"] / by[("consistent", 2)]["ms_per_step"], 2)
-    print(json.dumps({"benchmark": "engine", "wave_s": args.wave, "cases": results,
-                      "ratios": ratios}, indent=2))
+    print(json.dumps({"benchmark": "engine", "wave_s": args.wave, "set": args.set,
+                      "cases": results, "ratios": ratios}, indent=2))
 
 
 DEFAULT_KNOBS = "skin 0.1, CFL 0.25"
@@ -395,8 +405,9 @@ def halflist_cost(args) -> None:
     print(json.dumps(out, indent=2))
 
 
-def target_cost() -> None:
-    """Issue 2's quick target end to end, and the machine's speed beside it."""
+def target_cost(sets: tuple[str, ...] = ()) -> None:
+    """Issue 2's quick target end to end, and the machine's speed beside it; `sets`: the
+    target run's `--set` arguments (the reference run keeps the table's settings)."""
     from dcmdt import lammps_plugin
     target_s = 180.0
     with tempfile.TemporaryDirectory() as tmp:
@@ -406,11 +417,11 @@ def target_cost() -> None:
                        extra=("--set", "numerics.neighbor_skin_over_h=0.25"),
                        env={**os.environ, lammps_plugin.SWITCH: "none"})
         run = run_case("quick", "consistent", 2, 60.0, Path(tmp),
-                       extra=("--fluid", "LOVIS", "--fill", "0.6"), short_settle=False)
+                       extra=("--fluid", "LOVIS", "--fill", "0.6", *sets), short_settle=False)
         if run["status"] != "complete" or ref["status"] != "complete":
             raise SystemExit(f"target benchmark: a run failed: {run['status']} / {ref['status']}")
         meta = json.loads((Path(run["run_dir"]) / "run.json").read_text())
-    out = {"benchmark": "engine_target", "target_s": target_s,
+    out = {"benchmark": "engine_target", "target_s": target_s, "set": list(sets[1::2]),
            "quick_60s_wall_s": run["wall_s_total"], "met": run["wall_s_total"] <= target_s,
            "quick_60s_run_wall_seconds": meta["wall_seconds"],
            "quick_60s_particle_steps_per_s": meta["particle_steps_per_second"],
