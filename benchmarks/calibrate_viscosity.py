@@ -18,14 +18,11 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from dcmdt.calibration import calibrate  # noqa: E402
-from dcmdt.config import load_config, merge_overrides, resolve, set_override  # noqa: E402
+from dcmdt.config import load_config, merge_overrides, resolve, with_sets  # noqa: E402
 
 
 def one(profile: str, fluid: str, kernel: str, sets: tuple[str, ...] = ()) -> dict:
-    over: dict = {}
-    for item in sets:
-        over = merge_overrides(over, set_override(item))
-    cfg = load_config(profile, merge_overrides(over, {
+    cfg = load_config(profile, merge_overrides(with_sets({}, sets), {
         "run": {"fluid": fluid, "numerics": "consistent"},
         "numerics": {"consistent": {"morris_viscosity_pa_s": None, "kernel": kernel}}}))
     p = resolve(cfg)

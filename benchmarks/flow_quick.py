@@ -56,8 +56,7 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from dcmdt.config import (ConfigError, load_config, merge_overrides, resolve,  # noqa: E402
-                          set_override)
+from dcmdt.config import ConfigError, load_config, resolve, with_sets  # noqa: E402
 from dcmdt.metrics import slice_velocity_peaks  # noqa: E402
 from dcmdt.motility import schedule_for  # noqa: E402
 
@@ -80,10 +79,7 @@ def _cli(*args: str) -> None:
 
 
 def _params(speed: str):
-    overrides = {"run": {"speed": speed}}
-    for item in SETS:
-        overrides = merge_overrides(overrides, set_override(item))
-    return resolve(load_config("quick", overrides))
+    return resolve(load_config("quick", with_sets({"run": {"speed": speed}}, SETS)))
 
 
 def _seed_dir(out: Path, name: str, k: int) -> Path:

@@ -24,7 +24,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from dcmdt.config import load_config, merge_overrides, resolve, set_override  # noqa: E402
+from dcmdt.config import load_config, resolve, with_sets  # noqa: E402
 from dcmdt.effects import effect_override  # noqa: E402
 from dcmdt.verification import pipe_flow, pipe_params  # noqa: E402
 
@@ -49,8 +49,7 @@ def main() -> None:
     effects = effect_override(f"rheology={args.rheology}")
     if args.hydrostatic_subtraction:
         effects["numerics"] = {"consistent": {"hydrostatic_subtraction": True}}
-    for item in args.set:
-        effects = merge_overrides(effects, set_override(item))
+    effects = with_sets(effects, args.set)
     if args.spacing is None:
         p = resolve(load_config("quick", {"run": {"fluid": args.fluid}, **effects}))
     else:

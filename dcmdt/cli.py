@@ -16,7 +16,7 @@ from pathlib import Path
 from . import geometry as geo
 from .config import (PROFILES, ConfigError, config_hash, load_config,
                      merge_overrides as _merge, motility_preset, resolve,
-                     set_override as _set_override)
+                     with_sets)
 from .effects import effect_override
 
 
@@ -296,10 +296,7 @@ def _channel(args) -> int:
                      ("tracer_pockets", [k for k in args.tracers] if args.tracers else None)):
         if val is not None:
             run[key] = val
-    overrides: dict = {"channel": {"run": run}}
-    for item in args.set:
-        overrides = _merge(overrides, _set_override(item))
-    cfg = load_config(args.profile, overrides)
+    cfg = load_config(args.profile, with_sets({"channel": {"run": run}}, args.set))
     r = channel_run(cfg)
     keep, action = (reusable(args.out, config_hash(run_config(cfg))) if args.reuse
                     else (False, "started"))
@@ -412,9 +409,7 @@ def _main(args) -> int:
             overrides = _merge(overrides, motility_preset(args.motility))
         for item in args.effect:
             overrides = _merge(overrides, effect_override(item))
-        for item in args.set:
-            overrides = _merge(overrides, _set_override(item))
-        cfg = load_config(args.profile, overrides)
+        cfg = load_config(args.profile, with_sets(overrides, args.set))
         p = resolve(cfg)
         from .runner import SimulationUnstable, simulate
         try:

@@ -346,6 +346,13 @@ def typed_overrides(tree):
     return _typed(tree)
 
 
+def with_sets(base: dict, items) -> dict:
+    """`base` with the `--set KEY=VALUE` overrides of `items` merged over it, in order."""
+    for item in items:
+        base = merge_overrides(base, set_override(item))
+    return base
+
+
 def set_override(text: str) -> dict:
     """`--set a.b.c=VALUE` -> {"a": {"b": {"c": VALUE}}}, VALUE parsed as YAML."""
     import yaml

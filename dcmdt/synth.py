@@ -34,7 +34,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from . import observation
-from .config import ConfigError, load_config, merge_overrides, resolve, set_override
+from .config import ConfigError, load_config, merge_overrides, resolve, with_sets
 from .effects import PUBLIC_NAMES, effect_override
 from .jsonio import write_json
 from .validation import Condition, design
@@ -103,9 +103,7 @@ def plan(profile: str, chosen: list[tuple[int, Condition]], effects: list[str],
             overrides["run"]["seed"] = int(seed)
         for item in model:
             overrides = merge_overrides(overrides, effect_override(item))
-        for item in wf.get("truth_set", []):
-            overrides = merge_overrides(overrides, set_override(item))
-        cfg = load_config(profile, overrides)   # every value valid before any run
+        cfg = load_config(profile, with_sets(overrides, wf.get("truth_set", [])))   # every value valid before any run
         noise = (seed if seed is not None else wf["noise_seed"]) + index
         dyn = dynamic_s or observation.Protocol.dynamic_s
         p = resolve(cfg)
