@@ -63,6 +63,11 @@ def main() -> None:
     ap.add_argument("reference", type=Path)
     ap.add_argument("variant", type=Path)
     args = ap.parse_args()
+    for name in ("reference", "variant"):
+        path = getattr(args, name)
+        if not path.is_file():
+            ap.error(f"argument {name} has value {str(path)!r}; allowed: an existing "
+                     "validation_metrics.json")
     print(json.dumps(compare(json.loads(args.reference.read_text()),
                              json.loads(args.variant.read_text())), indent=1))
 
