@@ -30,7 +30,9 @@ noise model):
 - every segment whose relaxation and contraction fall within the run (slow, 48 s: 1 to 7;
   fast: all ten) reaches the targets -0.2 and +0.6 within 0.05;
 - every run healthy: complete, no leaked or lost particle, 99.9th-percentile density
-  deviation <= 2 %;
+  deviation <= 2 %, and at its last frame at most 1 % of the fluid above its settled level
+  (+ 2 spacings) where the wall is at rest (`dcmdt.metrics.suspended_fluid`; hydrostatics:
+  a liquid at rest is level; the hydrostatic subtraction before 2026-12-22 held 13 % there);
 - issue 4: LOVIS/slow through `dcmdt observe` (noise on) and `dcmdt metrics`: per 2 s
   dynamic, the MRI-resolution ROI mean velocity against the twin's slice mean over the same
   window; noise alone would allow 3e-4 cm/s (6.4e-3 / sqrt(~500 voxels)), the rest is partial
@@ -57,7 +59,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from dcmdt.config import ConfigError, load_config, resolve, with_sets  # noqa: E402
-from dcmdt.metrics import slice_velocity_peaks  # noqa: E402
+from dcmdt.metrics import slice_velocity_peaks, suspended_fluid  # noqa: E402
 from dcmdt.motility import schedule_for  # noqa: E402
 
 # `--set KEY=VALUE` items, passed to every run and used to resolve its parameters
@@ -182,6 +184,9 @@ def check_health(out: Path, c: Checks) -> None:
         c.add(f"{name}: complete, none leaked or lost", m["status"], "complete, 0, 0", ok)
         c.add(f"{name}: density deviation p99.9", m["density_deviation_p999"], "<= 0.02",
               m["density_deviation_p999"] <= 0.02)
+        held = suspended_fluid(out / name, _params(CASES[name][1]))["suspended_fluid_fraction"]
+        c.add(f"{name}: fluid held above its level where the wall is at rest (last frame)",
+              held, "<= 0.01 (a liquid at rest is level)", held <= 0.01)
 
 
 def check_scanner(out: Path, c: Checks) -> None:

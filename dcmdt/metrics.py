@@ -1,6 +1,7 @@
 """Flow metrics of a twin run (the first of SPEC 3; the MRI-based ones come with issue 4)."""
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +39,43 @@ def slice_velocity_peaks(run_dir: str | Path, p: SimulationParams,
         out[f"segment_{seg}_peak_antegrade_time_s"] = round(float(t[i_fwd]), 3)
         out[f"segment_{seg}_peak_backflow_time_s"] = round(float(t[i_back]), 3)
     return out
+
+
+def suspended_fluid(run_dir: str | Path, p: SimulationParams, margin_spacings: float = 2.0
+                    ) -> dict:
+    """Fluid held up above its level where the wall is at rest, at the run's last frame: the
+    fraction of the fluid in the segments whose achieved occlusion is within 0.05 of neutral
+    that sits higher (against gravity) than the settled level plus `margin_spacings` fluid
+    spacings. A liquid at rest fills its vessel from the level down, so the answer is 0; the
+    margin leaves room for the level's rise while another segment is contracted (≈ 1-2 mm at
+    fill 0.6) and for the particles' own size. Fluid found there is a film clinging to the
+    roof of the lumen, held by something other than physics (docs/engine.md 7: the hydrostatic
+    subtraction before 2026-12-22 left 11 % of the quick fluid there)."""
+    from .geometry import fluid_height
+    run_dir = Path(run_dir)
+    meta = json.loads((run_dir / "run.json").read_text())
+    level = meta["geometry"]["settled_level_z_m"]
+    spacing = meta["geometry"]["fluid_spacing_m"]
+    last = None
+    for last in trajectory.frames(run_dir):
+        pass
+    if last is None:
+        raise ValueError(f"run in {run_dir} has no frames after the wave start")
+    wd = np.genfromtxt(run_dir / "wall_displacement.csv", delimiter=",", names=True)
+    g = p.geometry
+    half = 0.5 * g.segment_length_m
+    x, height = last.position_m[:, 0], fluid_height(last.position_m, p.fluid.gravity_direction)
+    at_rest, in_rest = [], np.zeros(x.size, dtype=bool)
+    for seg in range(1, g.segments + 1):
+        rows = wd["segment"] == seg
+        occ = float(np.interp(last.time_s, wd["time_s"][rows], wd["occlusion"][rows]))
+        if abs(occ) < 0.05:
+            at_rest.append(seg)
+            in_rest |= np.abs(x - g.segment_centre_x_m(seg)) <= half
+    high = in_rest & (height > level + margin_spacings * spacing)
+    return {"suspended_fluid_fraction": round(float(high.sum() / max(in_rest.sum(), 1)), 4),
+            "suspended_fluid_particles": int(high.sum()),
+            "at_time_s": round(float(last.time_s), 3), "segments_at_rest": at_rest}
 
 
 def wall_shear_peaks(run_dir: str | Path, p: SimulationParams,

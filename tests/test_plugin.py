@@ -250,10 +250,13 @@ def test_hydrostatic_subtraction_forces_match_their_formula(tmp_path):
     lattice of the Wendland test (216 particles at rest), periodic in x and y but not along
     gravity (-z; a hydrostatic field has no periodic image), Lucy's kernel, the level mid-box.
     F_i = -sum_j m^2 ((p_i - h_i)/rho_i^2 + (p_j - h_j)/rho_j^2)
-    W'(r_ij) e_ij - m rho0 g / rho_i, with h = rho0 (g . x + C) at each particle's own position
-    (its x, y images have the same) and rho the densities LAMMPS used (dumped).
-    Tolerance 1e-6 of the largest force (W' by central differences); the hydrostatic part moves
-    the forces by far more (checked), so a wrong sign, level or body term fails."""
+    W'(r_ij) e_ij - [h_i > 0] m rho0 g / rho_i, with h = rho0 max(g . x + C, 0) at each
+    particle's own position (its x, y images have the same) and rho the densities LAMMPS used
+    (dumped): below the level the hydrostatic state is subtracted, above it the forces are the
+    plain ones (a particle lifted above the level has its weight). Tolerance 1e-6 of the largest
+    force (W' by central differences); the hydrostatic part moves the forces by far more
+    (checked), and so does the clamp at the level (checked: the unclamped state of the
+    style before 2026-12-22 fails), so a wrong sign, level, clamp or body term fails."""
     s, n, rho0, c0, grav = 0.004, 6, 1017.0, 5.0, 9.81
     H, m = 2.4 * s, rho0 * s ** 3
     L = n * s
@@ -272,8 +275,10 @@ def test_hydrostatic_subtraction_forces_match_their_formula(tmp_path):
     off = ~np.eye(len(x), dtype=bool)
     inside = off & (r < H)
     p = c0 ** 2 * rho0 / 7 * ((rho / rho0) ** 7 - 1)
-    h_own = rho0 * (-grav * x[:, 2] + C)
-    h_seen = rho0 * (-grav * x[None, :, 2] + C)         # z has no images
+    h_lin = rho0 * (-grav * x[:, 2] + C)                # the hydrostatic state, unclamped
+    h_own = np.maximum(h_lin, 0.0)
+    h_seen = h_own[None, :]                             # z has no images
+    assert 50 < (h_lin < 0).sum() < 166                 # particles on both sides of the level
     step = 1e-6 * H
     dW = (W(r + step) - W(r - step)) / (2 * step)
     unit = np.divide(sep, r[:, :, None], out=np.zeros_like(sep), where=inside[:, :, None])
@@ -284,7 +289,34 @@ def test_hydrostatic_subtraction_forces_match_their_formula(tmp_path):
         f = (np.where(inside, coef * dW, 0.0)[:, :, None] * unit).sum(axis=1)
         f[:, 2] += body * m * rho0 * grav / rho
         return f
-    f_ref = reference(h_own, h_seen, 1.0)
+    f_ref = reference(h_own, h_seen, (h_own > 0).astype(float))
     assert np.abs(force - f_ref).max() < 1e-6 * np.abs(f_ref).max()
     f_plain = reference(np.zeros_like(h_own), np.zeros_like(h_seen), 0.0)
     assert np.abs(f_plain - f_ref).max() > 1e-2 * np.abs(f_ref).max()
+    f_unclamped = reference(h_lin, h_lin[None, :], 1.0)
+    assert np.abs(f_unclamped - f_ref).max() > 1e-2 * np.abs(f_ref).max()
+
+
+@pytest.mark.lammps
+def test_fluid_lifted_above_the_subtraction_level_keeps_its_weight(tmp_path):
+    """A detached blob of fluid above the hydrostatic subtraction's level (a splash, a film
+    left on the roof of the lumen): its pair forces are internal and cancel, so with fix
+    gravity it falls at g only if the style adds no force of its own there. One force
+    evaluation of an isolated, jittered 3 x 3 x 3 cube, 2 spacings above the level: the summed
+    force must vanish (conservation: the pair term is antisymmetric; 1e-9 of the cube's
+    weight, round-off). Before 2026-12-22 the style gave every particle the hydrostatic body
+    force -m rho0 g / rho, which lifted this cube at 1-2 g (its summation density is below rho0
+    at the blob's edges): that fails by 9 orders."""
+    s, rho0, c0, grav = 0.004, 1017.0, 5.0, 9.81
+    H, m = 2.4 * s, rho0 * s ** 3
+    C = grav * 3.0 * s                                   # the level 3 spacings above z = 0
+    x, rho, force = _one_evaluation_at_rest(
+        tmp_path, "lifted", "f f f",
+        ["region box block -4 12 -4 12 -4 12", "create_box 1 box",
+         "region blob block 0 2.5 0 2.5 5 7.5", "create_atoms 1 region blob"],
+        f"pair_style hybrid/overlay dcmdt/rhosum 1 dcmdt/sph lucy hydro 0 0 {-grav} {C:.17g}",
+        s, m, rho0, c0, H)
+    assert len(x) == 27 and x[:, 2].min() > 4.5 * s      # all above the level
+    weight = 27 * m * grav
+    assert np.abs(force.sum(axis=0)).max() < 1e-9 * weight
+    assert np.abs(force).max() > 1e-3 * weight           # the pair forces are there

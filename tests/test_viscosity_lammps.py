@@ -1,11 +1,15 @@
 """Effective viscosity of the default scheme in a flow with a known answer (Kolmogorov flow:
-u = F / (nu k^2) sin(k z)), with the calibrated Morris coefficients of the profiles."""
+u = F / (nu k^2) sin(k z)), with the calibrated Morris coefficients of the profiles; the
+hydrostatic subtraction against Poiseuille and hydrostatics."""
 from __future__ import annotations
 
 import pytest
 
 from dcmdt.config import load_config, resolve
+from dcmdt.metrics import suspended_fluid
 from dcmdt.verification import kolmogorov_viscosity, pipe_flow
+
+from .conftest import simulate
 
 pytestmark = pytest.mark.lammps
 
@@ -48,3 +52,24 @@ def test_pipe_loaded_by_its_weight_flows_with_the_hydrostatic_subtraction():
     eta = p.fluid.viscosity_pa_s
     assert 0.5 * eta < r["viscosity_from_mean_pa_s"] < 2.0 * eta
     assert r["ratio"] >= 0.3
+
+
+def test_fluid_settles_level_behind_the_wave_with_the_hydrostatic_subtraction(tmp_path):
+    """Hydrostatics: once a segment has contracted, squeezed its fluid up, and come back to
+    rest, that fluid falls back to the level: a liquid at rest fills its vessel from the level
+    down. The test profile, fast wave, 9 s (segment 1 released at 7.85 s), LOVIS fill 0.6,
+    the subtraction on: at the last frame at most 1 % of the fluid in the segments at rest
+    lies above the settled level + 2 spacings (`metrics.suspended_fluid`). Measured
+    2026-12-22: none; the subtraction before that day, which gave every particle
+    the hydrostatic body force also above the level (a film lifted there was weightless), left
+    79 (4.2 %) clinging to the roof of segment 1 (13 % of the quick fluid after 48 s of the
+    slow wave); the default scheme leaves none."""
+    out = tmp_path / "run"
+    sets = ("--set", "numerics.consistent.hydrostatic_subtraction=true")
+    simulate(out, "--profile", "test", "--speed", "fast", "--fluid", "LOVIS", "--fill", "0.6",
+             "--duration", "9", "--ranks", "2", *sets)
+    p = resolve(load_config("test", {"run": {"speed": "fast"},
+                                     "numerics": {"consistent": {"hydrostatic_subtraction": True}}}))
+    held = suspended_fluid(out, p)
+    assert 1 in held["segments_at_rest"] and len(held["segments_at_rest"]) >= 5
+    assert held["suspended_fluid_fraction"] <= 0.01, held

@@ -18,10 +18,14 @@
      Wendland  -21 * 20 / (2 pi)   (h - r)^3 / h^8 = -66.8450... (h - r)^3 / h^8
 
    `hydro GX GY GZ C` (the hydrostatic subtraction, docs/engine.md 7): the pair forces take the
-   pressure p - p_h, p_h = rho0 (g . x + C) the hydrostatic state of a fluid at rest below the
-   level C / |g| (0 there, rho0 |g| depth below it; negative above), and each particle gets the
-   force of that state's gradient exactly, -m_i rho0 g / rho_i; with fix gravity's m_i g the
-   sum is the continuum's -grad p / rho + g for any p. The pair term stays antisymmetric
+   pressure p - p_h, p_h = rho0 max(g . x + C, 0) the hydrostatic state of a fluid at rest below
+   the level C / |g| (rho0 |g| depth below it, 0 at and above it), and each particle below the
+   level gets the force of that state's gradient exactly, -m_i rho0 g / rho_i; with fix
+   gravity's m_i g the sum is the continuum's -grad p / rho + g for any p. Above the level the
+   style is the stock one: before 2026-12-22 p_h ran on, negative, above the level and every
+   particle got the body force, so fluid lifted above the level was weightless (the pair
+   forces cannot move a detached blob's centre of mass) and its free surface carried the
+   pressure rho0 |g| height (docs/engine.md 7). The pair term stays antisymmetric
    (momentum is conserved; the exact term is a body force like gravity). What it changes: a
    uniform positive pressure acts on the particle arrangement as the pair potential
    2 m^2 p / rho^2 W (a shear modulus of the order of p); under gravity the twin's fluid carries
@@ -81,7 +85,7 @@ class PairDcmdtSph : public dcmdt::PairBase {
       double tmp = rho[i] / rho0[itype];
       double fi = tmp * tmp * tmp;
       fi = (B[itype] * (fi * fi * tmp - 1.0) - hydro_p(itype, x[i])) / (rho[i] * rho[i]);
-      if (hydro) {                          // the hydrostatic state's gradient, exactly
+      if (hydro_p(itype, x[i]) > 0.0) {     // the hydrostatic state's gradient, exactly
         const double w = -imass * rho0[itype] / rho[i];
         f[i][0] += w * g[0]; f[i][1] += w * g[1]; f[i][2] += w * g[2];
       }
@@ -176,10 +180,13 @@ class PairDcmdtSph : public dcmdt::PairBase {
  private:
   int wendland = 0, hydro = 0;
   double g[3] = {0.0, 0.0, 0.0}, level = 0.0;
-  // the hydrostatic state's pressure at x (0 without `hydro`)
+  // the hydrostatic state's pressure at x: rho0 |g| depth below the level, 0 above it and
+  // without `hydro`
   double hydro_p(int t, const double *xp) const
   {
-    return hydro ? rho0[t] * (g[0] * xp[0] + g[1] * xp[1] + g[2] * xp[2] + level) : 0.0;
+    if (!hydro) return 0.0;
+    const double ph = rho0[t] * (g[0] * xp[0] + g[1] * xp[1] + g[2] * xp[2] + level);
+    return ph > 0.0 ? ph : 0.0;
   }
   double **cut = nullptr, **viscosity = nullptr;
   double *rho0 = nullptr, *B = nullptr;
