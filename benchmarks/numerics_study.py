@@ -12,6 +12,7 @@ of the numerics can be told from the run-to-run spread of the peaks.
     python benchmarks/numerics_study.py --speed fast --c0 "" \
         --variant c0x2:numerics.consistent.c0_m_s=10 --variant dt_half:numerics.consistent.cfl=0.15 \
         --seeds 1,2,3 --duration 24
+    python benchmarks/numerics_study.py ... --set KEY=VALUE    # every case with that key
 """
 from __future__ import annotations
 
@@ -28,6 +29,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from dcmdt.config import ConfigError, load_config, resolve, with_sets  # noqa: E402
 from dcmdt.metrics import slice_velocity_peaks, wall_shear_peaks  # noqa: E402
 from dcmdt.trajectory import run_params  # noqa: E402
 
@@ -46,7 +48,16 @@ def main() -> None:
     ap.add_argument("--variant", action="append", default=[], metavar="NAME:KEY=V[;KEY=V]",
                     help="extra consistent-numerics cases, e.g. "
                          "'c0x2:numerics.consistent.c0_m_s=10' (convergence checks)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a config key for every case, before a variant's own (the numerics "
+                         "set to study, e.g. the candidate default of docs/engine.md 6e)")
     args = ap.parse_args()
+    for v in [None, *args.variant]:    # a bad key stops here, before any run
+        extra = v.partition(":")[2].split(";") if v else []
+        try:
+            resolve(load_config("quick", with_sets({}, [*args.set, *extra])))
+        except ConfigError as exc:
+            ap.error(str(exc))
     cases = [("paper", float(c), []) for c in args.c0.split(",") if c] + [("consistent", None, [])]
     for v in args.variant:
         name, _, sets = v.partition(":")
@@ -66,7 +77,7 @@ def main() -> None:
                 cmd += ["--set", f"run.seed={seed}"]
             if args.duration:
                 cmd += ["--duration", str(args.duration)]
-            for item in sets:
+            for item in (*args.set, *sets):
                 cmd += ["--set", item]
             proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
             meta = json.loads((out / "run.json").read_text()) if (out / "run.json").exists() else {}

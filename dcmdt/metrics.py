@@ -50,7 +50,9 @@ def suspended_fluid(run_dir: str | Path, p: SimulationParams, margin_spacings: f
     margin leaves room for the level's rise while another segment is contracted (≈ 1-2 mm at
     fill 0.6) and for the particles' own size. Fluid found there is a film clinging to the
     roof of the lumen, held by something other than physics (docs/engine.md 7: the hydrostatic
-    subtraction before 2026-12-22 left 11 % of the quick fluid there)."""
+    subtraction before 2026-12-22 left 12-14 % of the resting segments' fluid there). At fill
+    0.8 the level (+12 mm at quick) plus the margin reaches the roof (+20 mm): the measure is
+    meant for fill 0.6."""
     from .geometry import fluid_height
     run_dir = Path(run_dir)
     meta = json.loads((run_dir / "run.json").read_text())
