@@ -44,13 +44,16 @@ DEVIATIONS = [
      "numerics.consistent.hydrostatic_subtraction brings that to +49 % and +5 % but is not the "
      "default (benchmarks/pipe_flow.py --gravity; docs/engine.md section 7). What it changes "
      "in this study (quick profile, one run per design point, measured 2026-12-22; "
-     "benchmarks/compare_metrics.py): with the subtraction the twin's bottom-wall shear rates "
-     "fall to 0.4x (median over the design points and slices), its backflow peaks grow 1.26x, "
-     "its USP II equivalents fall from 4-14 to 2.7-5.5 rpm, and the viscosity effect on the "
-     "ANOVA's response falls from -0.62 1/s (p = 0.003) to -0.09 1/s (p = 0.10) while the "
-     "speed effect stays significant: the default twin's agreement with the paper's finding "
-     "that viscosity lowers the wall shear rests on the yield stress, not on the fluids' "
-     "viscosities. With a wall that follows its prescribed displacement whatever the load, a "
+     "benchmarks/compare_metrics.py): with a fluid free of it (the candidate default of "
+     "docs/engine.md 6e: kernel support 2.0 spacings with the subtraction, after the "
+     "subtraction's fix of that day) the twin's bottom-wall shear rates fall to 0.4x (median "
+     "over the design points and slices), its backflow peaks grow 1.26x, its USP II "
+     "equivalents fall from 4-14 to 2.5-5.3 rpm, and the viscosity effect on the ANOVA's "
+     "response falls from -0.62 1/s (p = 0.003) to -0.09 1/s (p = 0.03) while the speed effect "
+     "stays significant (+0.41 1/s, p = 0.0001): most of the default twin's viscosity effect, "
+     "the paper's finding that viscosity lowers the wall shear, is the yield stress's; the "
+     "fluids' viscosities give a seventh of it. With a wall that follows its prescribed "
+     "displacement whatever the load, a "
      "flow at Reynolds numbers of about 5-15 (1 cm/s across the 4 cm lumen) has modest "
      "inertia, and in the Stokes limit its velocities would not depend on the viscosity at "
      "all; a viscosity effect in the DCM "
@@ -214,8 +217,8 @@ def _findings(result: dict, conditions: pd.DataFrame, yield_stress: bool = False
                    f"fill effect {a['fill']['effect']:+.3g} (p = {a['fill']['p']:.3g}) — {verdict}."
                    + _why(a, result["main_effects"][src])
                    + (" Caution: this twin's fluid holds a yield stress under its weight, and "
-                      "without it the viscosity effect all but vanishes (deviation 'Viscosity "
-                      "under the fluid's weight')." if src == "twin" and yield_stress
+                      "without it the viscosity effect falls to about a seventh (deviation "
+                      "'Viscosity under the fluid's weight')." if src == "twin" and yield_stress
                       and visc["p"] < 0.05 and visc["effect"] < 0 else ""))
     for prefix, label in (("", "twin"), ("measured_", "measured")):
         col = f"{prefix}peak_backflow_cm_s"
