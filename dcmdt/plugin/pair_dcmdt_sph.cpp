@@ -84,8 +84,9 @@ class PairDcmdtSph : public dcmdt::PairBase {
       const double imass = mass[itype];
       double tmp = rho[i] / rho0[itype];
       double fi = tmp * tmp * tmp;
-      fi = (B[itype] * (fi * fi * tmp - 1.0) - hydro_p(itype, x[i])) / (rho[i] * rho[i]);
-      if (hydro_p(itype, x[i]) > 0.0) {     // the hydrostatic state's gradient, exactly
+      const double ph_i = hydro_p(itype, x[i]);
+      fi = (B[itype] * (fi * fi * tmp - 1.0) - ph_i) / (rho[i] * rho[i]);
+      if (ph_i > 0.0) {                     // the hydrostatic state's gradient, exactly
         const double w = -imass * rho0[itype] / rho[i];
         f[i][0] += w * g[0]; f[i][1] += w * g[1]; f[i][2] += w * g[2];
       }
