@@ -10,7 +10,7 @@ them (HIVIS differs from LOVIS also by 0.3 % in density). `--set` items go to ev
 is set after them. Seeds: `run.seed` + 0 .. N - 1, as `flow_quick.py --seeds N`, so the
 coefficient that equals a flow_quick case gives the same runs.
 
-    python benchmarks/backflow_viscosity.py --coefficients 0.24,0.8 --seeds 3 \\
+    python benchmarks/backflow_viscosity.py --coefficients 0.0182,0.24 --seeds 3 \\
         [--set KEY=VALUE ...] [--out DIR]        # DIR keeps the runs; a rerun reuses them
 
 Prints JSON: per coefficient the backflow and antegrade peaks of every seed, their mean and

@@ -8,6 +8,7 @@ import numpy as np
 
 from . import trajectory
 from .config import SimulationParams
+from .geometry import fluid_height
 from .motility import schedule_for
 
 PEAK_WINDOW_S = 1.0        # moving average before taking peaks: half a PC-MRI dynamic (2 s)
@@ -53,7 +54,6 @@ def suspended_fluid(run_dir: str | Path, p: SimulationParams, margin_spacings: f
     subtraction before 2026-12-22 left 12-14 % of the resting segments' fluid there). At fill
     0.8 the level (+12 mm at quick) plus the margin reaches the roof (+20 mm): the measure is
     meant for fill 0.6."""
-    from .geometry import fluid_height
     run_dir = Path(run_dir)
     meta = json.loads((run_dir / "run.json").read_text())
     level = meta["geometry"]["settled_level_z_m"]
