@@ -6,7 +6,9 @@ The runs are `flow_quick.py`'s LOVIS/slow case (quick, fill 0.6, 48 s of slow wa
 the LOVIS fluid with its Morris coefficient set to each value of `--coefficients` (Pa s; the
 wall drag scales with it, docs/engine.md 3), so that nothing but the viscosity changes between
 them (HIVIS differs from LOVIS also by 0.3 % in density). `--set` items go to every run first
-(a numerics set to measure, e.g. the candidate default of docs/engine.md 6e); the coefficient
+(a numerics set to measure, e.g. the former default: `--set
+numerics.consistent.h_over_spacing=2.4 --set numerics.consistent.hydrostatic_subtraction=false`
+with its coefficients); the coefficient
 is set after them. Seeds: `run.seed` + 0 .. N - 1, as `flow_quick.py --seeds N`, so the
 coefficient that equals a flow_quick case gives the same runs.
 
@@ -16,7 +18,8 @@ coefficient that equals a flow_quick case gives the same runs.
 Prints JSON: per coefficient the backflow and antegrade peaks of every seed, their mean and
 standard error, the runs' largest density deviation and wall seconds; and the mean backflow's
 change from each coefficient to the next in standard errors. Measured 2026-12-22 with the
-candidate default's numerics (docs/engine.md 6e): 18.2 -> 240 mPa s moves the backflow by
+numerics that are the default since that day (docs/engine.md 6e, then given by `--set`):
+18.2 -> 240 mPa s moves the backflow by
 0.7 SE (-0.465 -> -0.482 cm/s) and the antegrade peak by +24 %.
 """
 from __future__ import annotations

@@ -50,7 +50,7 @@ def main() -> None:
                          "'c0x2:numerics.consistent.c0_m_s=10' (convergence checks)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="a config key for every case, before a variant's own (the numerics "
-                         "set to study, e.g. the candidate default of docs/engine.md 6e)")
+                         "set to study, e.g. the former default of docs/engine.md 6e)")
     args = ap.parse_args()
     for v in [None, *args.variant]:    # a bad key stops here, before any run
         extra = v.partition(":")[2].split(";") if v else []

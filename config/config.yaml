@@ -56,7 +56,9 @@ numerics:
     c0_m_s: 5.0
     density: summation               # sph/rhosum every step (continuity is unstable here: docs/engine.md)
     viscosity: morris                # physical (laminar) viscosity
-    h_over_spacing: 2.4              # kernel support / fluid spacing
+    h_over_spacing: 2.0              # kernel support / fluid spacing (2.4 until 2026-12-22:
+                                     # docs/engine.md 6e measured 2.0 with the hydrostatic
+                                     # subtraction cheaper and more consistent)
     cfl: 0.25                        # dt <= cfl * h / c0 (0.3: the power-law pipe is off by 4-6 %: docs/engine.md 6c)
     # Morris coefficient per fluid, calibrated so the effective viscosity (steady Kolmogorov
     # flow, dcmdt.verification) matches the fluid. Resolution-specific: set in the profiles;
@@ -74,10 +76,10 @@ numerics:
                                      # particles (docs/engine.md section 7; its Morris
                                      # coefficients: a `wendland:` entry in the tables above,
                                      # else calibrated automatically)
-    # hydrostatic_subtraction: false # true: the pair forces take the pressure less the fluid's
-                                     # hydrostatic state at rest, whose gradient is applied
-                                     # exactly (the compiled plugin): the loaded fluid no longer
-                                     # holds a yield stress (docs/engine.md section 7); an option
+    hydrostatic_subtraction: true    # the pair forces take the pressure less the fluid's
+                                     # hydrostatic state at rest below its level, whose gradient
+                                     # is applied exactly (the compiled plugin): without it the
+                                     # loaded fluid holds a yield stress (docs/engine.md 7, 6e)
   paper:
     c0_m_s: 0.1
     density: summation               # sph/rhosum with h_density
@@ -236,7 +238,7 @@ channel:
   physics:
     rho0_kg_m3: 1000.0               # paper
     c0_m_s: 5.0                      # paper 1.0 compresses the fluid ~8 % under gravity (SPEC 5)
-    h_over_spacing: 2.4              # kernel support / spacing (as the 3D twin; paper h = spacing)
+    h_over_spacing: 2.4              # kernel support / spacing (the 3D twin's until 2026-12-22; paper h = spacing)
     cfl: 0.25
     gravity_m_s2: 9.81
     bond_eps_j: 1.0e-2               # paper k_b 1e-4 J leaks at 1 mm spacing (measured)

@@ -330,7 +330,11 @@ def read_slice(series_dir: Path, venc_cm_s: float | None = None) -> dict:
         vel.append(r if f["rescale_type"].upper() == "CM/S"
                    else venc * r / 2 ** f["bits"])
     m = np.stack([f["pixels"].astype(float) * f["slope"] + f["intercept"] for f in mag])
-    full = float(np.percentile(m, 99)) if m.max() > 0 else 1.0
+    # the full-voxel signal: the 99.9th percentile of the series' magnitude. The 99th read
+    # 0.96 of it on a contracted slice whose fully wetted voxels are < 1 % of the frames (the
+    # test profile's fast wave, HIVIS, segment 1, made 2026-12-22), which moved the ROI's edge
+    # voxels; the 99.9th reproduces every committed data set's ROI exactly
+    full = float(np.percentile(m, 99.9)) if m.max() > 0 else 1.0
     roi = m >= ROI_FRACTION * full
     times = np.array(t_p)
     return {"velocity_cm_s": np.where(roi, np.stack(vel), np.nan), "roi": roi,

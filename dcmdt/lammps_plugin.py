@@ -21,9 +21,11 @@ all.
 
 All are compiled once per LAMMPS build into one library, against the headers the `lammps`
 wheel ships, into ~/.cache/dcmdt/plugin/ (or $XDG_CACHE_HOME), and loaded with `plugin load`.
-Without a C++ compiler, or if the build fails, the twin uses the stock styles and says why in
-run.json (`wall_drag`, `density_summation`, `fluid_momentum`): the same physics, slower, and
-(for the density) other last bits; the Wendland kernel then stops the run before it starts.
+Without a C++ compiler, or if the build fails, the twin uses the stock styles where they carry
+the same physics and says why in run.json (`wall_drag`, `density_summation`,
+`fluid_momentum`): slower, and (for the density) other last bits. The hydrostatic subtraction
+(the default numerics since 2026-12-22) and the Wendland kernel exist in the plugin only: they
+then stop the run before it starts, saying what runs without the plugin.
 DCMDT_COMPILED_STYLES chooses for Lucy's scheme: unset or empty, `drag,rhosum`; `none`, the
 stock styles; a comma-separated list of `drag`, `rhosum`, `sph`, those (the bit-identity test
 of the drag runs `rhosum` against `drag,rhosum`).
@@ -142,8 +144,11 @@ def require(kernel: str, hydrostatic_subtraction: bool = False) -> None:
         what = (f"numerics kernel {kernel!r}" if kernel != "lucy"
                 else "numerics hydrostatic_subtraction")
         raise ValueError(f"{what} needs the compiled dcmdt plugin, which is not available: "
-                         f"{why}; use kernel 'lucy' without the hydrostatic subtraction (the "
-                         "stock SPH styles) or make a C++ compiler available")
+                         f"{why}. Make a C++ compiler (g++ or clang++) available, or run on the "
+                         "stock SPH styles, Lucy's kernel without the hydrostatic subtraction "
+                         "(--set numerics.consistent.kernel=lucy --set "
+                         "numerics.consistent.hydrostatic_subtraction=false; the fluid then "
+                         "holds a yield stress under its weight, docs/engine.md section 7)")
 
 
 def choice(kernel: str = "lucy", viscosity: str = "morris",

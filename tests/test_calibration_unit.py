@@ -16,17 +16,23 @@ CHANGED = {"settle_s": 0.3, "settle_damping_per_s": 7.0, "density_bound": 0.5,
            "drive_refresh_steps": 3, "hydrostatic_initial_density": True}
 
 
+# the consistent numerics at the paper's resolution, on the stock styles: the hydrostatic
+# subtraction (the default) exists in the plugin only, and the choice of styles is the same for
+# both parameter sets compared, so it does not matter which
+STOCK = {"run": {"numerics": "consistent"},
+         "numerics": {"consistent": {"hydrostatic_subtraction": False}}}
+
+
 @pytest.fixture
 def stock_styles(fresh_choice):
-    """The input's pair styles without building the plugin (the choice is the same for both
-    parameter sets compared, so it does not matter which)."""
+    """The input's pair styles without building the plugin."""
     fresh_choice.setenv(lammps_plugin.SWITCH, "none")
 
 
 def test_every_field_the_key_leaves_out_is_unread_by_the_flow(stock_styles):
     assert set(CHANGED) | {"morris_viscosity_pa_s", "morris_from_config",
                            "morris_effective_pa_s"} == set(calibration.NOT_IN_THE_KEY)
-    p = resolve(load_config("paper", {"run": {"numerics": "consistent"}}))
+    p = resolve(load_config("paper", STOCK))
     for name, value in CHANGED.items():
         assert getattr(p.numerics, name) != value
         q = dataclasses.replace(p, numerics=dataclasses.replace(p.numerics, **{name: value}))
@@ -35,7 +41,7 @@ def test_every_field_the_key_leaves_out_is_unread_by_the_flow(stock_styles):
 
 
 def test_what_the_flow_reads_changes_the_key(stock_styles):
-    p = resolve(load_config("paper", {"run": {"numerics": "consistent"}}))
+    p = resolve(load_config("paper", STOCK))
     for name, value in {"c0_m_s": 2 * p.numerics.c0_m_s, "h_m": 1.1 * p.numerics.h_m,
                         "dt_s": 0.5 * p.numerics.dt_s,
                         "neighbor_skin_m": 2 * p.numerics.neighbor_skin_m}.items():

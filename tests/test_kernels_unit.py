@@ -24,7 +24,8 @@ def test_lucy_is_not_positive_definite_in_3d_and_wendland_is():
     assert wend.min() > -1e-6              # zero within the quadrature's error
 
 
-def test_cluster_prediction_at_the_engine_support():
+def test_cluster_prediction_at_the_support_of_the_measured_clusters():
+    """At 2.4 spacings, the default support until 2026-12-22, where the clusters were measured."""
     pred = kernels.cluster_prediction(2.4)
     assert pred["kh_min"] == pytest.approx(10.23, abs=0.05)
     # clusters ~1.5 spacings apart holding ~3 particles (measured in the twin: clusters of 3-4)

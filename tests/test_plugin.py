@@ -24,12 +24,17 @@ from dcmdt.verification import checkpoint_input, one_force_evaluation
 from .conftest import clear_plugin_choice, run_cli, start_simulation
 
 
+# the test profile on Lucy's stock-comparable styles: the hydrostatic subtraction (the default)
+# exists in the plugin's momentum style only, and the stock styles are these tests' reference
+NO_SUBTRACTION = {"numerics": {"consistent": {"hydrostatic_subtraction": False}}}
+
+
 def _numbers(line: str) -> list[float]:
     return [float(t) for t in re.findall(r"[-+]?\d+\.\d+e[-+]\d+", line)]
 
 
 def test_plugin_lines_carry_the_stock_coefficients(fresh_choice):
-    p = resolve(load_config("test"))
+    p = resolve(load_config("test", NO_SUBTRACTION))
     fresh_choice.setenv(lammps_plugin.SWITCH, "none")
     stock = pair_section(p)
     assert lammps_plugin.load_lines() == []
@@ -74,18 +79,20 @@ def test_without_compiler_or_cache_the_stock_style_is_used_and_why(fresh_choice,
     chosen = lammps_plugin.choice()
     assert chosen["wall_drag"] == f"dpd/ext/tstat (stock: {why})"
     assert chosen["density_summation"] == f"sph/rhosum (stock: {why})"
-    p = resolve(load_config("test"))
+    p = resolve(load_config("test", NO_SUBTRACTION))
     style = pair_section(p)[0]
     assert " dpd/ext/tstat 0.0 0.0 " in style and " sph/rhosum 1 " in style, style
-    # Wendland's kernel has no stock style: the run stops before anything is written
+    # Wendland's kernel and the hydrostatic subtraction (the default) have no stock style: the
+    # run stops before anything is written, and says what runs without the plugin
     lammps_plugin.require("lucy")
     with pytest.raises(ValueError, match="needs the compiled dcmdt plugin"):
         lammps_plugin.require("wendland")
-    out = tmp_path / "run"
-    proc = run_cli("simulate", "--profile", "test", "--set", "numerics.consistent.kernel=wendland",
-                   "--out", str(out), check=False)
-    assert proc.returncode == 2 and "needs the compiled dcmdt plugin" in proc.stderr, proc.stderr
-    assert not out.exists()
+    for sets in (("--set", "numerics.consistent.kernel=wendland"), ()):
+        out = tmp_path / "run"
+        proc = run_cli("simulate", "--profile", "test", *sets, "--out", str(out), check=False)
+        assert proc.returncode == 2 and "needs the compiled dcmdt plugin" in proc.stderr, proc.stderr
+        assert "without the hydrostatic subtraction" in proc.stderr, proc.stderr
+        assert not out.exists()
 
 
 @pytest.mark.parametrize("value", ["0", "drag,paddle", "rhosum,"])
@@ -127,10 +134,13 @@ def test_compiled_drag_run_is_bit_identical_to_the_stock_style(tmp_path):
 @pytest.fixture(scope="module")
 def wave_run(tmp_path_factory):
     """A test-profile run 0.3 s into the fast wave (the wall moving, fluid against it), one
-    rank: its last checkpoint is the configuration the force comparisons evaluate."""
+    rank, without the hydrostatic subtraction (the stock momentum style is the reference of
+    the momentum's comparison): its last checkpoint is the configuration the force comparisons
+    evaluate."""
     run = tmp_path_factory.mktemp("plugin") / "run"
     run_cli("simulate", "--quiet", "--profile", "test", "--speed", "fast", "--duration", "0.3",
-            "--ranks", "1", "--out", str(run))
+            "--ranks", "1", "--set", "numerics.consistent.hydrostatic_subtraction=false",
+            "--out", str(run))
     return run
 
 

@@ -16,10 +16,11 @@ pytestmark = pytest.mark.lammps
 
 @pytest.mark.parametrize("fluid, tolerance", [
     ("HIVIS", 0.10),
-    # LOVIS at 4 mm spacing cannot reach 10 %: its effective viscosity has a minimum of
-    # ~29 mPa s (+12 %) where the particle noise the Morris term no longer damps starts to
-    # dissipate more (docs/engine.md). The issue's 10 % is not met here; this guards the 15 %.
-    ("LOVIS", 0.15),
+    # LOVIS at 4 mm spacing sits near its minimum: with the default support of 2.0 spacings
+    # (since 2026-12-22) 28.6 mPa s (+9.9 %), below which the particle noise the Morris term
+    # no longer damps dissipates more; the former 2.4 spacings could not go below ~29.1
+    # (+12 %) (docs/engine.md 4, 6e). The issue's 10 %.
+    ("LOVIS", 0.10),
 ])
 def test_effective_viscosity(fluid, tolerance):
     p = resolve(load_config("quick", {"run": {"fluid": fluid}}))
@@ -42,10 +43,11 @@ def test_pipe_loaded_by_its_weight_flows_with_the_hydrostatic_subtraction():
     `hydrostatic_subtraction` it flows like a fluid. Answer known independently: Poiseuille's
     mean velocity f R^2 / (8 eta) and u_mean / u_max = 1/2. Measured 2026-12-22: eta from the mean
     38.7 mPa s (target 26; 22.0 in the unloaded pipe, whose wall slips: u_mean/u_max 0.63), the
-    ratio 0.38; the default scheme in the same loaded pipe reads 3.5 Pa s and 0.18 (its particle
-    arrangement holds a yield stress, docs/engine.md 7). Bounds: eta within a factor 2 of the
-    fluid's, the ratio >= 0.3 (the yielding default fails both by far; a plug sliding on the
-    wall would read an eta far below the fluid's)."""
+    ratio 0.38, at the support 2.4 spacings; at the default 2.0 (since 2026-12-22) 37.0 mPa s
+    and 0.38; without the subtraction the same loaded pipe reads 3.5 Pa s and 0.18 at 2.4 (its
+    particle arrangement holds a yield stress, docs/engine.md 7; at 2.0 no flow at all). Bounds:
+    eta within a factor 2 of the fluid's, the ratio >= 0.3 (the yielding scheme fails both by
+    far; a plug sliding on the wall would read an eta far below the fluid's)."""
     hydro = {"consistent": {"hydrostatic_subtraction": True}}
     p = resolve(load_config("quick", {"run": {"fluid": "LOVIS"}, "numerics": hydro}))
     r = pipe_flow(p, gravity=True)
@@ -63,7 +65,8 @@ def test_fluid_settles_level_behind_the_wave_with_the_hydrostatic_subtraction(tm
     2026-12-22: none; the subtraction before that day, which gave every particle
     the hydrostatic body force also above the level (a film lifted there was weightless), left
     79 (4.2 %) clinging to the roof of segment 1 (13 % of the quick fluid after 48 s of the
-    slow wave); the default scheme leaves none."""
+    slow wave); the scheme without the subtraction leaves none. (The subtraction is the default
+    since 2026-12-22; the run names it all the same.)"""
     out = tmp_path / "run"
     sets = ("--set", "numerics.consistent.hydrostatic_subtraction=true")
     simulate(out, "--profile", "test", "--speed", "fast", "--fluid", "LOVIS", "--fill", "0.6",

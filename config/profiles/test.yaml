@@ -7,13 +7,13 @@ run:
 numerics:
   consistent:
     # measured by `python benchmarks/calibrate_viscosity.py --profile quick` (4 mm spacing,
-    # c0 = 5 m/s; Kolmogorov flow averaged over 6 decay times): LOVIS 0.013 -> 29.1 mPa s
-    # (+12 %, the minimum reachable: below it particle noise dissipates more); HIVIS
-    # 0.0595 -> 84.9 mPa s (-0.1 %). See docs/engine.md.
-    morris_viscosity_pa_s: {LOVIS: 0.013, HIVIS: 0.0595}
+    # c0 = 5 m/s, support 2.0 spacings; Kolmogorov flow averaged over 6 decay times,
+    # 2026-12-22): LOVIS 0.0182 -> 28.6 mPa s (+9.9 %, near the minimum reachable: below it
+    # particle noise dissipates more); HIVIS 0.07338 -> 83.7 mPa s (-1.5 %). docs/engine.md 6e.
+    morris_viscosity_pa_s: {LOVIS: 0.0182, HIVIS: 0.07338}
     # the effective viscosities those coefficients give (the same measurement; recorded in
     # run.json's viscosity_calibration)
-    morris_effective_pa_s: {LOVIS: 0.0291, HIVIS: 0.0849}
+    morris_effective_pa_s: {LOVIS: 0.0286, HIVIS: 0.0837}
 workflow:
   duration_s: {slow: 12.0, fast: 8.0}   # segment 1's local contraction on either wave
   slices: [1, 2]
