@@ -11,7 +11,8 @@ see in the test profile's short fast wave); `quick` the scanner's 2 s dynamics a
 workflow's slices over `discovery.duration_s` (20 s). The truth runs go to
 results/<profile>/discovery_truth/<case>/ (not committed; `--runs` of synth); the data sets
 record their truth in truth.json, which the discovery never reads. data_synthetic/discovery_test
-was made by these commands at commit 0b06167 (its truth.json files name the code version).
+was made by these commands at commit 0b06167 and remade on 2026-12-22 with that day's default
+numerics (docs/engine.md 6a, item 2); its truth.json files name the code version.
 """
 from __future__ import annotations
 

@@ -271,20 +271,23 @@ def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings:
             "assigned_viscosity_pa_s": eta_bins}
 
 
-# Morris coefficients at 2 mm spacing, measured once by `dcmdt.calibration` (Kolmogorov flow):
-# LOVIS 14.8 -> 26.0 mPa s, HIVIS 50.2 -> 80.6 mPa s. Pinned like the profiles' tables: the
-# calibration at 2 mm scatters (a second one gave HIVIS 65.9 -> 88.2), docs/extensions.md.
+# Morris coefficients at 2 mm spacing and a kernel support of 2.4 spacings (the default until
+# 2026-12-22, where the pipe was verified), measured once by `dcmdt.calibration` (Kolmogorov
+# flow): LOVIS 14.8 -> 26.0 mPa s, HIVIS 50.2 -> 80.6 mPa s. Pinned like the profiles' tables:
+# the calibration at 2 mm scatters (a second one gave HIVIS 65.9 -> 88.2), docs/extensions.md.
 PIPE_MORRIS_2MM = {"LOVIS": 0.01483, "HIVIS": 0.05019}
 PIPE_EFFECTIVE_2MM = {"LOVIS": 0.02597, "HIVIS": 0.08062}
+PIPE_MORRIS_SUPPORT = 2.4
 
 
 def pipe_params(fluid: str, spacing_m: float = 0.002, overrides: dict | None = None):
     """Parameters of the pipe verification at a fluid spacing finer than the twin's: the wall
     built by the twin's rules (rings spaced like the fluid, rc = 1.5 ring spacings, particles
-    per ring keeping the wall spacing); the Morris coefficient pinned at 2 mm
-    (PIPE_MORRIS_2MM), calibrated (Kolmogorov flow, cached) at any other spacing."""
+    per ring keeping the wall spacing); the Morris coefficient pinned at 2 mm and a support of
+    2.4 spacings (PIPE_MORRIS_2MM), calibrated (Kolmogorov flow, cached) at any other spacing
+    or support."""
     from .calibration import calibrate
-    from .config import load_config, resolve
+    from .config import load_config, merge_overrides, resolve
     R = 0.020
     rc = 1.5 * spacing_m
     ppr = int(round(2 * math.pi * (R + rc - 0.5 * spacing_m) / spacing_m))
@@ -294,13 +297,15 @@ def pipe_params(fluid: str, spacing_m: float = 0.002, overrides: dict | None = N
                          "fixed_row_indices": [0]},
             # no drive in a pipe: the CFL-largest dt, as when the pipe was verified (with the
             # drive-aligned dt, 0.8 % shorter, LOVIS power law gave 0.546, not 0.522: open)
-            "numerics": {"drive_aligned_time_step": False, "consistent": (
-                {"morris_viscosity_pa_s": PIPE_MORRIS_2MM, "morris_effective_pa_s": PIPE_EFFECTIVE_2MM}
-                if math.isclose(spacing_m, 0.002) else
-                {"morris_viscosity_pa_s": None, "morris_effective_pa_s": None})}}
-    from .config import merge_overrides
-    p = resolve(load_config("quick", merge_overrides(base, overrides or {})))
-    return calibrate(p)
+            "numerics": {"drive_aligned_time_step": False, "consistent": {
+                "morris_viscosity_pa_s": None, "morris_effective_pa_s": None}}}
+    cfg = load_config("quick", merge_overrides(base, overrides or {}))
+    if (math.isclose(spacing_m, 0.002)
+            and math.isclose(cfg["numerics"]["consistent"]["h_over_spacing"], PIPE_MORRIS_SUPPORT)):
+        pinned = {"morris_viscosity_pa_s": PIPE_MORRIS_2MM, "morris_effective_pa_s": PIPE_EFFECTIVE_2MM}
+        cfg = load_config("quick", merge_overrides(
+            merge_overrides(base, {"numerics": {"consistent": pinned}}), overrides or {}))
+    return calibrate(resolve(cfg))
 
 
 def checkpoint_input(run_dir: Path) -> str:

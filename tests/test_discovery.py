@@ -6,7 +6,8 @@ The suite's library (`dcmdt discover --candidates`) is three of the four effects
 (timing, occlusion, tilt) and the scanner's background offset (no run): nine of the eleven cases
 (the two rheology cases need the rheology candidate, and the library's other weak candidates
 cost two runs each and mirrored pairs: `python benchmarks/discovery.py --profile test` runs the
-whole library on all eleven; measured there: 11 of 11 named, none on the nulls;
+whole library on all eleven; measured there with the former default: 10 of 11 named, none on
+the nulls;
 docs/discovery.md). All cases share one simulation directory: the baseline (the workflow's
 run of the same config, when tests/test_workflow.py left it), the three replicates, the three
 signature runs, and a mirrored probe (at two seeds, side by side) where a candidate in
@@ -14,14 +15,17 @@ contention has theta of the other sign than its probe; then the calibrated case 
 two calibration runs (each alone, on one rank: every discovery run is, docs/discovery.md).
 The truth is read only to score (dcmdt.discovery_bench); the discovery never sees it.
 
-Measured (docs/discovery.md): every null case answers none, and every effect is named but
-the weakest, occlusion x 1.15, which sits at the twin's noise (AT_THE_NOISE_EDGE below). The
-calibration is held to its tolerance and to a closed gap on the held-out dynamics: the chi2 of
-all observables at least halves, and so does the TSS's excess over the noise floor (the TSS a
-perfect model scores: twice the twin's run-to-run variance from the baseline and three
-replicates, plus the scanner's noise; 0.40 cm^2/s^2 here, above the TSS of every occlusion,
-rheology and null case, whose mean-velocity gap lies inside the twin's own noise) — or the TSS
-reaches the floor.
+Measured (docs/discovery.md, 2026-12-22, the default numerics of that day and the cases remade
+by them): every null case answers none (best delta BIC -1.6, -3.4, -2.4), and every effect is
+named, the weakest, occlusion x 1.15, with delta BIC 25.1 against its threshold 11.8 (theta
++0.10 for +0.15). With the former default (support 2.4, no hydrostatic subtraction; its twin
+twice as noisy at this profile) that case sat at the edge of the twin's noise and was named in
+one realisation of three; it is held to being named now. The calibration is held to its
+tolerance and to a closed gap on the held-out dynamics: the chi2 of all observables at least
+halves, and so does the TSS's excess over the noise floor (the TSS a perfect model scores:
+twice the twin's run-to-run variance from the baseline and three replicates, plus the
+scanner's noise; 0.071 cm^2/s^2 here, 0.40 with the former default) — or the TSS reaches the
+floor.
 """
 from __future__ import annotations
 
@@ -71,28 +75,11 @@ def scored(discovery_dir):
     return {r["case"]: r for r in result["cases"]}
 
 
-# The weakest case at the test profile's 4 mm and 8 s: its evidence sits at the edge of the
-# twin's own run-to-run noise, so whether it clears its BIC threshold is decided by the
-# realisation (the chaotic trajectory a change of summation order or neighbour skin picks):
-# named with the stock density and skin 0.25 h (delta BIC above its threshold), 1.5 below it
-# with the skin 0.1 h, 7.8 below it with the half-list density and the skin 0.1 h (2026-12-18:
-# delta BIC 6.3 against 14.0, the likelihood-ratio p 0.001, theta +0.07 against +0.15;
-# docs/discovery.md). What holds in every realisation tried, and is asserted: no other effect
-# is named, and the hidden one ranks first, with positive evidence and the right sign.
-AT_THE_NOISE_EDGE = ("occlusion_1.15",)
 
 
 @pytest.mark.parametrize("case", [c.name for c in CASES])
-def test_discovery_names_the_hidden_effect(scored, discovery_dir, case):
+def test_discovery_names_the_hidden_effect(scored, case):
     r = scored[case]
-    if case in AT_THE_NOISE_EDGE and r["named"] == "none":
-        import json
-        v = json.loads((discovery_dir / case / "verdict.json").read_text())
-        best = v["ranking"][0]
-        assert best == r["true_effect"], v["ranking"]
-        assert v["scores"][best]["delta_bic"] > 0, v["scores"][best]
-        assert v["scores"][best]["theta_least_squares"] * r["true_theta"] > 0, v["scores"][best]
-        return
     assert r["named"] == r["true_effect"], r
     if r["true_effect"] == "none":
         assert r["warning"] is None and r["theta"] is None
@@ -105,8 +92,8 @@ def test_discovery_names_the_hidden_effect(scored, discovery_dir, case):
 def test_calibration_meets_its_tolerance_and_closes_the_gap(scored, case):
     """theta within dcmdt.discovery_bench.TOLERANCE, the TSS's excess over the noise floor
     halved (or the floor reached), the held-out chi2's excess over its noise level halved (the
-    benchmark's `met`), and here the held-out chi2 itself halved as well (measured with the
-    whole library: timing 716 -> 46)."""
+    benchmark's `met`), and here the held-out chi2 itself halved as well (measured 2026-12-22:
+    timing 0.5 s -> 0.525, chi2 707 -> 49, TSS 0.785 -> 0.027 against the floor 0.071)."""
     c = scored[case]["calibration_checks"]
     assert c["met"] and c["chi2_halved"], scored[case]
 

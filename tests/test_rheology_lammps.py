@@ -17,8 +17,16 @@ from dcmdt.verification import pipe_flow, pipe_params, power_law_pipe_ratio
 pytestmark = [pytest.mark.lammps, pytest.mark.slow]
 
 
+# The pipe at the kernel support of 2.4 spacings, where its wall gives Poiseuille at 2 mm and its
+# Morris coefficients were pinned (dcmdt.verification.PIPE_MORRIS_2MM): this verifies the
+# rheology classes, which do not depend on the support. At the default's 2.0 spacings (since
+# 2026-12-22) the same Newtonian pipe, with the 2.4-pinned coefficients, read mean/centreline
+# 0.430 (a thicker layer held at the wall; docs/extensions.md), not 0.5.
+SUPPORT = {"numerics": {"consistent": {"h_over_spacing": 2.4}}}
+
+
 def _pipe(fluid, model):
-    p, _ = pipe_params(fluid, overrides=effect_override(f"rheology={model}"))
+    p, _ = pipe_params(fluid, overrides={**effect_override(f"rheology={model}"), **SUPPORT})
     return p, pipe_flow(p, relax_times=6, average_s=1.0, length_rings=6, ranks=2)
 
 
