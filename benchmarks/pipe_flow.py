@@ -12,8 +12,11 @@ Prints JSON.
         --set 'numerics.consistent.morris_viscosity_pa_s={LOVIS: 0.0085, HIVIS: 0.0595}'
 
 `viscosity_from_mean_pa_s` is Poiseuille's mean velocity solved for the viscosity (the wall's
-slip included): with `--gravity` the default scheme's reads ~100x the fluid's at the DCM's wall
-shear of 5 1/s (docs/engine.md 7, "The fluid under its own weight").
+slip included): with `--gravity` the scheme without the hydrostatic subtraction (`--set
+numerics.consistent.hydrostatic_subtraction=false`; the default until 2026-12-22) reads ~100x
+the fluid's at the DCM's wall shear of 5 1/s (docs/engine.md 7, "The fluid under its own
+weight"). `--hydrostatic-subtraction` is the default since then (kept so that older commands
+run as written).
 """
 from __future__ import annotations
 
@@ -42,7 +45,8 @@ def main() -> None:
     ap.add_argument("--gravity", action="store_true",
                     help="the fluid carries its weight across the pipe, as the twin's does")
     ap.add_argument("--hydrostatic-subtraction", action="store_true",
-                    help="numerics.consistent.hydrostatic_subtraction: true")
+                    help="numerics.consistent.hydrostatic_subtraction: true (the default "
+                         "since 2026-12-22)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="any config key, as `dcmdt simulate --set` (repeatable)")
     args = ap.parse_args()

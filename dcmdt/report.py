@@ -214,7 +214,14 @@ def _findings(result: dict, conditions: pd.DataFrame, yield_stress: bool = False
                    + (" Caution: this twin's fluid holds a yield stress under its weight, and "
                       "without it the viscosity effect falls to about a seventh (deviation "
                       "'Viscosity under the fluid's weight')." if src == "twin" and yield_stress
-                      and visc["p"] < 0.05 and visc["effect"] < 0 else ""))
+                      and visc["p"] < 0.05 and visc["effect"] < 0 else "")
+                   + (" The twin's wall follows its prescribed displacement whatever the load, "
+                      "so the volume it displaces, not the viscosity, sets most of the flow: a "
+                      "viscosity effect in the DCM would come from its water-driven membrane "
+                      "yielding to the more viscous fluid, which the twin does not model "
+                      "(deviation 'Viscosity under the fluid's weight')."
+                      if src == "twin" and not yield_stress and verdict != "as in the paper"
+                      else ""))
     for prefix, label in (("", "twin"), ("measured_", "measured")):
         col = f"{prefix}peak_backflow_cm_s"
         fast = conditions.loc[conditions.speed == "fast", col].abs().mean()

@@ -36,6 +36,21 @@ def test_caution_only_where_the_yield_stress_makes_the_papers_finding():
     assert _cautions(_result(+0.6, 0.003), yield_stress=True) == 0     # raises the shear
 
 
+def test_the_prescribed_wall_is_named_where_the_twin_without_yield_stress_differs():
+    """The twin's finding differs from the paper's (here: speed significant besides the
+    viscosity, as the quick study with the hydrostatic subtraction reads) and its fluid has no
+    yield stress: the report says why its flow depends little on the viscosity, on the twin's
+    line only; not where the twin agrees with the paper or its fluid holds a yield stress."""
+    def said(result, yield_stress):
+        return sum("prescribed displacement" in f
+                   for f in report._findings(result, CONDITIONS, yield_stress))
+    differs = _result(-0.09, 0.03)
+    differs["anova"]["twin"]["speed"] = {"effect": 0.4, "p": 0.0001}
+    assert said(differs, yield_stress=False) == 1
+    assert said(differs, yield_stress=True) == 0
+    assert said(_result(-0.6, 0.003), yield_stress=False) == 0          # as in the paper
+
+
 def test_run_numerics_come_from_the_runs_json(tmp_path):
     run = tmp_path / "run"
     run.mkdir()
