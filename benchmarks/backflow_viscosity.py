@@ -43,11 +43,6 @@ def _coefficient_set(c: float) -> str:
     return f"numerics.consistent.morris_viscosity_pa_s={{LOVIS: {c:g}, HIVIS: {c:g}}}"
 
 
-def _mean_se(values: list[float]) -> tuple[float, float]:
-    se = float(np.std(values, ddof=1) / np.sqrt(len(values))) if len(values) > 1 else float("nan")
-    return float(np.mean(values)), se
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--coefficients", required=True,
@@ -61,8 +56,7 @@ def main(argv=None) -> int:
     try:
         coeffs = [float(v) for v in args.coefficients.split(",")]
     except ValueError:
-        ap.error(f"argument --coefficients has value {args.coefficients!r}; allowed: "
-                 "comma-separated numbers > 0 (Pa s)")
+        coeffs = []
     if not coeffs or min(coeffs) <= 0:
         ap.error(f"argument --coefficients has value {args.coefficients!r}; allowed: "
                  "comma-separated numbers > 0 (Pa s)")
@@ -84,7 +78,7 @@ def main(argv=None) -> int:
                 ["max_density_deviation"] for k in range(args.seeds)]
         back = [p["segment_6_peak_backflow_cm_s"] for p in peaks]
         ante = [p["segment_6_peak_antegrade_cm_s"] for p in peaks]
-        (mb, sb), (ma, sa) = _mean_se(back), _mean_se(ante)
+        (mb, sb), (ma, sa) = flow_quick.mean_se(back), flow_quick.mean_se(ante)
         rows.append({"morris_pa_s": c, "backflow_cm_s": [round(v, 4) for v in back],
                      "backflow_mean": round(mb, 4), "backflow_se": round(sb, 4),
                      "antegrade_cm_s": [round(v, 4) for v in ante],

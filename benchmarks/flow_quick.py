@@ -117,11 +117,16 @@ def _segment6(out: Path, name: str, k: int = 0) -> dict:
     return slice_velocity_peaks(_seed_dir(out, name, k), _params(CASES[name][1]), segments=(6,))
 
 
+def mean_se(values: list[float]) -> tuple[float, float]:
+    """Mean and standard error of the mean (nan for a single value)."""
+    se = float(np.std(values, ddof=1) / np.sqrt(len(values))) if len(values) > 1 else float("nan")
+    return float(np.mean(values)), se
+
+
 def _ensemble(out: Path, name: str) -> tuple[float, float, list[float]]:
     """Mean, standard error and values of segment 6's backflow peak over the seeds."""
     vals = [_segment6(out, name, k)["segment_6_peak_backflow_cm_s"] for k in range(SEEDS)]
-    se = float(np.std(vals, ddof=1) / np.sqrt(len(vals))) if len(vals) > 1 else float("nan")
-    return float(np.mean(vals)), se, vals
+    return (*mean_se(vals), vals)
 
 
 def check_peaks(out: Path, c: Checks) -> None:
