@@ -505,6 +505,27 @@ def weak_in_contention(sel: dict, weak: set[str], done: set[str]) -> list[str]:
             and sel["scores"][k]["delta_bic"] > 0]
 
 
+def to_mirror(sel: dict, cands: dict, done: set[str]) -> list[str]:
+    """The candidates a selection puts in contention whose theta lies on the other side of
+    the baseline than their probe, not mirrored already: each is re-scored with runs at the
+    mirrored probe (docs/discovery.md, step 5). A response that is not odd in theta (a
+    contracted lumen's area goes as (1 - occlusion)^2) is mis-scaled and mis-shaped by the
+    one-sided signature, which then loses to a wrong candidate (measured at the quick profile:
+    occlusion x 0.75 ranked second, delta BIC 8.0, behind the power law's 33.6). In contention:
+    one of the two best with evidence (delta BIC > 0), or any candidate whose evidence passes
+    its own threshold (it could be named) -- the two best alone missed occlusion x 0.75 in the
+    whole library at the test profile, third with delta BIC 30.8 behind segment irregularity's
+    mirrored 112 and the timing offset's 66.9 (2026-12-22). A null data set's also-rans, with
+    no evidence that passes, cost no runs."""
+    sc = sel["scores"]
+    top = set(sel["ranking"][:2])
+    return [k for k in sel["ranking"] if k not in done and not cands[k].scanner
+            and _mirror_of(cands[k]) != 0.0
+            and sc[k]["theta_least_squares"] * cands[k].probe < 0 and sc[k]["resolved"]
+            and (sc[k]["delta_bic"] >= sc[k]["bic_threshold"]
+                 or (k in top and sc[k]["delta_bic"] > 0))]
+
+
 def _parabola_minimum(points: list[tuple[float, float]], bounds: tuple[float, float]) -> float | None:
     """theta minimising the parabola through three (theta, chi2) points, within the bounds and
     the points' span widened by half of it."""
@@ -770,15 +791,10 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
     # signature was refined: 5 of the quick discovery's 19 runs).
     weak = {name for name, v in snr.items() if v < dc["signature_snr_refine"]} if pairs > 1 else set()
     first_snr: dict[str, float] = {}
-    # A candidate in contention (one of the two best, with evidence: delta BIC > 0) whose theta
-    # lies on the other side of the baseline than its probe is re-scored, before anything is
-    # named, with a signature run at the mirrored probe: a response that is not odd in theta
-    # (a contracted lumen's area goes as (1 - occlusion)^2) is mis-scaled and mis-shaped by the
-    # one-sided signature, which then loses to a wrong candidate (measured at the quick
-    # profile: occlusion x 0.75 ranked second, delta BIC 8.0, behind the power law's 33.6;
-    # docs/discovery.md). Repeated until no such candidate is left; the two best only, so that
-    # a null data set's also-rans cost no runs. Refinement comes first: the mirror is decided
-    # on the refined signature's theta.
+    # Candidates in contention whose theta lies on the other side of the baseline than the
+    # probe are re-scored, before anything is named, with a signature run at the mirrored
+    # probe (`to_mirror`); repeated until none is left. Refinement comes first: the mirror is
+    # decided on the refined signature's theta.
     mirrored: dict[str, dict] = {}
     mirrored_obs: dict[str, dict[str, Observed]] = {}
     while True:
@@ -794,10 +810,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                     st.sig_runs[w] += by_condition[st.name]
             sel = rescore(refine)
             continue
-        todo = [k for k in sel["ranking"][:2] if k not in mirrored and not cands[k].scanner
-                and _mirror_of(cands[k]) != 0.0
-                and sel["scores"][k]["theta_least_squares"] * cands[k].probe < 0
-                and sel["scores"][k]["resolved"] and sel["scores"][k]["delta_bic"] > 0]
+        todo = to_mirror(sel, cands, set(mirrored))
         if not todo:
             break
         for name in todo:

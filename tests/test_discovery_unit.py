@@ -478,6 +478,28 @@ def test_only_weak_signatures_with_evidence_are_refined():
     assert discovery.weak_in_contention(sel, {"b", "c", "d"}, {"d"}) == ["b"]
 
 
+def test_every_candidate_that_could_be_named_from_the_other_side_is_mirrored():
+    """The scores of the whole library's occlusion x 0.75 case at the test profile (2026-12-22,
+    segment irregularity mirrored already): occlusion, third but past its own threshold with a
+    theta of the other sign than its +0.25 probe, is mirrored; the timing offset (theta on its
+    probe's side), the power law (no mirror: its bounds stop at 0) and a third candidate with
+    evidence below its threshold (a null data set's also-ran) are not; one of the two best
+    with any evidence is."""
+    cands = {c.name: c for c in discovery.candidates(load_config("test"))}
+    sc = lambda theta, dbic, thr=10.0: {"theta_least_squares": theta, "delta_bic": dbic,
+                                        "bic_threshold": thr, "resolved": True}
+    sel = {"ranking": ["segment_irregularity", "timing_offset_s", "occlusion_scale", "rheology",
+                       "fill_error", "mri_background_offset"],
+           "scores": {"segment_irregularity": sc(-0.17, 112.4), "timing_offset_s": sc(0.28, 66.9),
+                      "occlusion_scale": sc(-0.12, 30.8, 11.8), "rheology": sc(0.2, 10.6, 11.5),
+                      "fill_error": sc(-0.015, -1.6), "mri_background_offset": sc(-0.003, -4.0)}}
+    assert discovery.to_mirror(sel, cands, {"segment_irregularity"}) == ["occlusion_scale"]
+    weak = dict(sel, scores=dict(sel["scores"], occlusion_scale=sc(-0.12, 5.0, 11.8)))
+    assert discovery.to_mirror(weak, cands, {"segment_irregularity"}) == []
+    second = dict(weak, ranking=["segment_irregularity", "occlusion_scale", "timing_offset_s"])
+    assert discovery.to_mirror(second, cands, {"segment_irregularity"}) == ["occlusion_scale"]
+
+
 def test_every_discovery_run_is_made_on_one_rank_and_other_ranks_are_refused(tmp_path,
                                                                             monkeypatch):
     """A lone run (a calibration point) is made on one MPI rank even with two cores free, as a
