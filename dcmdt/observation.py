@@ -184,18 +184,22 @@ class SliceAccumulator:
         z = np.zeros((self.protocol.matrix,) * 2)
         return z.astype(np.complex128), z, z.copy()
 
-    def _accumulate(self, flat: np.ndarray, w: np.ndarray, v_m_s: np.ndarray):
-        """Sum weights w (N, K) of particles with velocities v into the voxels flat (N, K)."""
+    def _accumulate(self, flat: np.ndarray, w: np.ndarray, v_m_s: np.ndarray,
+                    signal: bool = True):
+        """Sum weights w (N, K) of particles with velocities v into the voxels flat (N, K):
+        (the complex signal, or None without `signal`; sum w v; sum w), each (M, M)."""
         pr = self.protocol
         m = pr.matrix
         v_cm = np.broadcast_to((v_m_s * 100.0)[:, None], w.shape).ravel()
         flat, w = flat.ravel(), w.ravel()
+        lin = np.bincount(flat, weights=w * v_cm, minlength=m * m).reshape(m, m)
+        vol = np.bincount(flat, weights=w, minlength=m * m).reshape(m, m)
+        if not signal:
+            return None, lin, vol
         phase = np.pi * v_cm / pr.venc_cm_s
         re = np.bincount(flat, weights=w * np.cos(phase), minlength=m * m)
         im = np.bincount(flat, weights=w * np.sin(phase), minlength=m * m)
-        lin = np.bincount(flat, weights=w * v_cm, minlength=m * m)
-        vol = np.bincount(flat, weights=w, minlength=m * m)
-        return ((re + 1j * im).reshape(m, m), lin.reshape(m, m), vol.reshape(m, m))
+        return (re + 1j * im).reshape(m, m), lin, vol
 
     def _kernel_maps(self, position_m, velocity_x_m_s, side_m, h):
         pr = self.protocol
@@ -221,7 +225,9 @@ class SliceAccumulator:
         w[(ii < 0) | (ii >= m) | (jj < 0) | (jj >= m)] = 0.0
         flat = np.clip(ii, 0, m - 1) * m + np.clip(jj, 0, m - 1)
         n = len(y)
-        _, lin, vol = self._accumulate(flat.reshape(n, -1), w.reshape(n, -1), velocity_x_m_s[sel])
+        # the particles' own phases are not encoded (below): no per-particle signal
+        _, lin, vol = self._accumulate(flat.reshape(n, -1), w.reshape(n, -1), velocity_x_m_s[sel],
+                                       signal=False)
         # The SPH field is smooth on the scale h (> a voxel): a voxel's spins all see the
         # interpolant sum V u W / sum V W at this instant, so the phase is encoded from it; the
         # particles' own acoustic jitter (cm/s, single particles beyond VENC) is not a
