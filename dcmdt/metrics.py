@@ -58,9 +58,7 @@ def suspended_fluid(run_dir: str | Path, p: SimulationParams, margin_spacings: f
     meta = json.loads((run_dir / "run.json").read_text())
     level = meta["geometry"]["settled_level_z_m"]
     spacing = meta["geometry"]["fluid_spacing_m"]
-    last = None
-    for last in trajectory.frames(run_dir):
-        pass
+    last = trajectory.last_frame(run_dir)
     if last is None:
         raise ValueError(f"run in {run_dir} has no frames after the wave start")
     wd = np.genfromtxt(run_dir / "wall_displacement.csv", delimiter=",", names=True)

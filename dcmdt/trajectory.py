@@ -44,16 +44,38 @@ def read_dump(path: Path) -> Iterator[tuple[int, list[str], np.ndarray]]:
             yield step, cols, data
 
 
-def frames(run_dir: str | Path, wave_only: bool = True) -> Iterator[Frame]:
-    run_dir = Path(run_dir)
+def _complete_run(run_dir: Path) -> tuple[dict, list[Path]]:
+    """(run.json, the chunk files in order) of a complete run; a partial one is refused."""
     meta = json.loads((run_dir / "run.json").read_text())
     if meta.get("status") != "complete":
         raise ValueError(f"run in {run_dir} is not complete (status {meta.get('status')!r}); "
                          "its frames are partial")
+    return meta, sorted((run_dir / "frames").glob("fluid_c*.lammpstrj.gz"))
+
+
+def frames(run_dir: str | Path, wave_only: bool = True) -> Iterator[Frame]:
+    meta, paths = _complete_run(Path(run_dir))
+    return _frames_of(paths, meta, wave_only)
+
+
+def last_frame(run_dir: str | Path) -> Frame | None:
+    """The run's last frame after the wave started (None if it has none), reading only the
+    last chunk that holds one."""
+    meta, paths = _complete_run(Path(run_dir))
+    for path in reversed(paths):
+        last = None
+        for last in _frames_of([path], meta, True):
+            pass
+        if last is not None:
+            return last
+    return None
+
+
+def _frames_of(paths: list[Path], meta: dict, wave_only: bool) -> Iterator[Frame]:
     dt = meta["parameters"]["numerics"]["dt_s"]
     settle = meta["parameters"]["numerics"]["settle_s"]
     seen = set()
-    for path in sorted((run_dir / "frames").glob("fluid_c*.lammpstrj.gz")):
+    for path in paths:
         for step, cols, data in read_dump(path):
             if step in seen:
                 continue
