@@ -56,14 +56,9 @@ class PairDcmdtSph : public dcmdt::PairBase {
   {
     if ((atom->esph_flag != 1) || (atom->rho_flag != 1) || (atom->vest_flag != 1))
       error->all(FLERR, "pair dcmdt/sph needs atom_style sph's energy, density and vest");
-    pair_table(&cut); pair_table(&viscosity); pair_table(&ih_t); pair_table(&ihsq_t);
-    type_table(&rho0); type_table(&B);
+    pair_table(&cut); pair_table(&viscosity); type_table(&rho0); type_table(&B);
   }
-  ~PairDcmdtSph() override
-  {
-    memory->destroy(pterm);
-    release();
-  }
+  ~PairDcmdtSph() override { release(); }
   void compute(int eflag, int vflag) override
   {
     ev_init(eflag, vflag);
@@ -79,7 +74,6 @@ class PairDcmdtSph : public dcmdt::PairBase {
     const int newton_pair = force->newton_pair;
     const int inum = list->inum;
     const int *ilist = list->ilist;
-    pressure_terms();
     for (int ii = 0; ii < inum; ii++) {
       const int i = ilist[ii];
       const double xtmp = x[i][0], ytmp = x[i][1], ztmp = x[i][2];
@@ -88,8 +82,10 @@ class PairDcmdtSph : public dcmdt::PairBase {
       const int *jlist = list->firstneigh[i];
       const int jnum = list->numneigh[i];
       const double imass = mass[itype];
-      const double fi = pterm[i];
+      double tmp = rho[i] / rho0[itype];
+      double fi = tmp * tmp * tmp;
       const double ph_i = hydro_p(itype, x[i]);
+      fi = (B[itype] * (fi * fi * tmp - 1.0) - ph_i) / (rho[i] * rho[i]);
       if (ph_i > 0.0) {                     // the hydrostatic state's gradient, exactly
         const double w = -imass * rho0[itype] / rho[i];
         f[i][0] += w * g[0]; f[i][1] += w * g[1]; f[i][2] += w * g[2];
@@ -103,14 +99,17 @@ class PairDcmdtSph : public dcmdt::PairBase {
         const int jtype = type[j];
         const double jmass = mass[jtype];
         if (rsq < cutsq[itype][jtype]) {
-          const double ih = ih_t[itype][jtype];
-          const double ihsq = ihsq_t[itype][jtype];
-          double wfd = cut[itype][jtype] - sqrt(rsq);
+          const double h = cut[itype][jtype];
+          const double ih = 1.0 / h;
+          const double ihsq = ih * ih;
+          double wfd = h - sqrt(rsq);
           if (wendland)
             wfd = -66.845076098596053812e0 * wfd * wfd * wfd * ihsq * ihsq * ihsq * ihsq;
           else
             wfd = -25.066903536973515383e0 * wfd * wfd * ihsq * ihsq * ihsq * ih;
-          const double fj = pterm[j];
+          tmp = rho[j] / rho0[jtype];
+          double fj = tmp * tmp * tmp;
+          fj = (B[jtype] * (fj * fj * tmp - 1.0) - hydro_p(jtype, x[j])) / (rho[j] * rho[j]);
           const double velx = vxtmp - v[j][0];
           const double vely = vytmp - v[j][1];
           const double velz = vztmp - v[j][2];
@@ -177,8 +176,6 @@ class PairDcmdtSph : public dcmdt::PairBase {
     if (setflag[i][j] == 0) error->all(FLERR, "pair_coeff for dcmdt/sph not set");
     cut[j][i] = cut[i][j];
     viscosity[j][i] = viscosity[i][j];
-    ih_t[i][j] = ih_t[j][i] = 1.0 / cut[i][j];
-    ihsq_t[i][j] = ihsq_t[j][i] = ih_t[i][j] * ih_t[i][j];
     return cut[i][j];
   }
  private:
@@ -192,37 +189,8 @@ class PairDcmdtSph : public dcmdt::PairBase {
     const double ph = rho0[t] * (g[0] * xp[0] + g[1] * xp[1] + g[2] * xp[2] + level);
     return ph > 0.0 ? ph : 0.0;
   }
-  // Each particle's pressure term (p_i - p_h) / rho_i^2, once per step for the owned and the
-  // ghost particles of a type with a pair_coeff I I (the fluid; 0 for the walls): the pair
-  // loop used to evaluate it for j at every pair, the same expression on the same numbers,
-  // so the forces are unchanged to the last bit (tests/test_plugin.py) and the momentum's
-  // pair loop does three divisions fewer per pair (docs/engine.md 6).
-  void pressure_terms()
-  {
-    const int nall = atom->nlocal + atom->nghost;
-    if (atom->nmax > nmax) {
-      memory->destroy(pterm);
-      nmax = atom->nmax;
-      memory->create(pterm, nmax, "pair:dcmdt/sph:pterm");
-    }
-    const double *rho = atom->rho;
-    const int *type = atom->type;
-    double **x = atom->x;
-    for (int i = 0; i < nall; i++) {
-      const int t = type[i];
-      if (rho0[t] == 0.0) {
-        pterm[i] = 0.0;
-        continue;
-      }
-      const double tmp = rho[i] / rho0[t];
-      double p = tmp * tmp * tmp;
-      pterm[i] = (B[t] * (p * p * tmp - 1.0) - hydro_p(t, x[i])) / (rho[i] * rho[i]);
-    }
-  }
-  double **cut = nullptr, **viscosity = nullptr, **ih_t = nullptr, **ihsq_t = nullptr;
+  double **cut = nullptr, **viscosity = nullptr;
   double *rho0 = nullptr, *B = nullptr;
-  double *pterm = nullptr;             // per particle, owned and ghosts (pressure_terms)
-  int nmax = 0;
 };
 
 }    // namespace
