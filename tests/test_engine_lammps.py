@@ -60,6 +60,17 @@ def test_fluid_never_outside_lumen_and_tank(slow_run):
         assert f.position_m[:, 0].min() > -p.numerics.wall_cutoff_m
 
 
+def test_last_frame_reads_the_last_of_the_stream(slow_run):
+    """trajectory.last_frame (the last chunk only) returns what the whole stream ends with."""
+    out, _ = slow_run
+    *_, last = trajectory.frames(out)
+    quick = trajectory.last_frame(out)
+    assert quick.step == last.step and quick.time_s == last.time_s
+    for a, b in ((quick.position_m, last.position_m), (quick.velocity_m_s, last.velocity_m_s),
+                 (quick.density_kg_m3, last.density_kg_m3)):
+        assert np.array_equal(a, b)
+
+
 def test_neutral_wall_sag_below_5_percent(slow_run):
     """Membrane under the fluid's weight, before the wave: outward sag <= 5 % of R."""
     out, meta = slow_run
