@@ -189,6 +189,39 @@ class Observed:
     values: dict[str, np.ndarray]           # observable -> (slices, dynamics)
     velocity: dict[int, np.ndarray]         # segment -> (dynamics, rows, cols)
     roi: dict[int, np.ndarray]
+    # a twin's: the variance of each observable over the scanner's noise (_through_scanner)
+    scanner_var: dict[str, np.ndarray] | None = None
+
+
+# The twin seen through the scanner in expectation: the mean over SCANNER_REALISATIONS
+# realisations of the scanner's documented noise (SPEC 2) added to its maps, the same seeded
+# realisations for every run (common random numbers: they cancel in a signature). The noise
+# does not average out of every observable: it biases the bottom-wall shear rate upward
+# (measured at the quick profile, segment 10, fluid at rest: 0.005 -> 0.039 1/s, sd 0.004),
+# which a noise-free twin left in every null's residual (dispersion 5.8-8.6; docs/discovery.md).
+SCANNER_REALISATIONS = 32        # the variance's own sampling error +-25 %; 25 ms each at quick
+SCANNER_SEED = 20261222
+
+
+def _through_scanner(vel: dict, roi: dict, protocol: observation.Protocol
+                     ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """(mean, variance) of each observable over the scanner noise's realisations, the noise
+    added to the phase as the forward model adds it (observation.SliceAccumulator.images)."""
+    rng = np.random.default_rng(SCANNER_SEED)
+    pr, venc = observation.Protocol, protocol.venc_cm_s
+    times = protocol.dynamic_times_s()
+    runs = []
+    for _ in range(SCANNER_REALISATIONS):
+        noisy = {}
+        for seg in sorted(vel):
+            noise = rng.normal(pr.noise_mean_cm_s, pr.noise_std_cm_s, size=vel[seg].shape)
+            with np.errstate(invalid="ignore"):
+                wrapped = venc / np.pi * np.angle(np.exp(1j * np.pi * (vel[seg] + noise) / venc))
+            noisy[seg] = np.where(roi[seg], wrapped, np.nan)
+        runs.append(_observables(noisy, roi, protocol.voxel_m, times))
+    stack = {k: np.stack([r[k] for r in runs]) for k in OBSERVABLES}
+    return ({k: v.mean(axis=0) for k, v in stack.items()},
+            {k: v.var(axis=0, ddof=1) for k, v in stack.items()})
 
 
 def observe_measured(ds: measured.MeasuredDataSet, n: int) -> Observed:
@@ -209,6 +242,8 @@ def _observation_key(run_dir: Path, protocol: observation.Protocol) -> str:
     for src in (observation, metrics):
         h.update(Path(src.__file__).read_bytes())
     h.update(inspect.getsource(_observables).encode())
+    h.update(inspect.getsource(_through_scanner).encode())
+    h.update(f"{SCANNER_REALISATIONS}|{SCANNER_SEED}".encode())
     return h.hexdigest()[:20]
 
 
@@ -225,18 +260,20 @@ def observe_twin(run_dir: Path, protocol: observation.Protocol) -> Observed:
                 segs = [int(x) for x in z["segments"]]
                 return Observed({k: z[f"value_{k}"] for k in OBSERVABLES},
                                 {s: z[f"velocity_{s}"] for s in segs},
-                                {s: z[f"roi_{s}"] for s in segs})
+                                {s: z[f"roi_{s}"] for s in segs},
+                                {k: z[f"scanner_var_{k}"] for k in OBSERVABLES})
         images = observation.observe_run(run_dir, protocol)
         vel = {s: np.where(im["roi"], im["velocity_cm_s"].astype(float), np.nan)
                for s, im in images.items()}
         roi = {s: im["roi"] for s, im in images.items()}
-        obs = Observed(_observables(vel, roi, protocol.voxel_m, protocol.dynamic_times_s()),
-                       vel, roi)
+        mean, var = _through_scanner(vel, roi, protocol)
+        obs = Observed(mean, vel, roi, var)
         try:
             cache.parent.mkdir(exist_ok=True)
             tmp = cache.with_suffix(f".{os.getpid()}.tmp.npz")
             np.savez(tmp, segments=np.array(sorted(vel)),
                      **{f"value_{k}": v for k, v in obs.values.items()},
+                     **{f"scanner_var_{k}": v for k, v in obs.scanner_var.items()},
                      **{f"velocity_{s}": v for s, v in vel.items()},
                      **{f"roi_{s}": r for s, r in roi.items()})
             os.replace(tmp, cache)
@@ -375,15 +412,15 @@ def _run_variance(runs: list[Observed]) -> dict[str, np.ndarray]:
             for k in OBSERVABLES}
 
 
-def _sigma(run_var: dict[str, np.ndarray], base: Observed, noise_std_cm_s: float,
-           n_roi: dict[str, np.ndarray], floor: float, window: int,
+def _sigma(run_var: dict[str, np.ndarray], base: Observed, floor: float, window: int,
            runs_factor: float = 2.0) -> dict[str, np.ndarray]:
     """Per-observable, per-slice, per-dynamic sigma of a twin-vs-measurement difference: the
     run-to-run variance `run_var` times `runs_factor` (2 for measurement minus one run: twin
     and truth are two independent starts; 1 + 1/R against the mean of R replicates), averaged
     over `window` neighbouring dynamics (the spread is 10-50x larger during a local
-    contraction than before it: measured, docs/discovery.md), the scanner's noise and the
-    model-form floor."""
+    contraction than before it: measured, docs/discovery.md), the scanner's noise (one
+    realisation in the measurement: the baseline's variance over the scanner's noise,
+    _through_scanner) and the model-form floor."""
     sig = {}
     kernel = np.ones(max(1, window))
     for k in OBSERVABLES:
@@ -391,8 +428,7 @@ def _sigma(run_var: dict[str, np.ndarray], base: Observed, noise_std_cm_s: float
         local = np.array([np.convolve(row, kernel, mode="same")
                           / np.convolve(np.ones_like(row), kernel, mode="same") for row in d2])
         rms = np.sqrt(np.nanmean(base.values[k] ** 2))
-        scanner = (noise_std_cm_s ** 2 / np.maximum(n_roi[k], 1)) if k == "mean_velocity_cm_s" else 0.0
-        sig[k] = np.sqrt(local + scanner + (floor * rms) ** 2)
+        sig[k] = np.sqrt(local + np.nan_to_num(base.scanner_var[k]) + (floor * rms) ** 2)
     return sig
 
 
@@ -404,7 +440,7 @@ def _mean_observed(runs: list[Observed]) -> Observed:
     """The observables averaged over runs (one run: itself); the voxel maps are the first's."""
     if len(runs) == 1:
         return runs[0]
-    return Observed(_mean_of(runs), runs[0].velocity, runs[0].roi)
+    return Observed(_mean_of(runs), runs[0].velocity, runs[0].roi, runs[0].scanner_var)
 
 
 def _replicate_runs(replicates: int) -> list[str]:
@@ -612,7 +648,7 @@ class ConditionState:
     sigma: dict                    # of measurement minus one run
     sigma_r: dict                  # of measurement minus the reference replicates' mean
     sig_runs: dict                 # candidate -> [Observed at probe, paired with pair_bases]
-    noise_args: tuple              # _sigma's scanner noise, ROI sizes, floor and window
+    noise_args: tuple              # _sigma's model-form floor and window
 
     def sigma_of_mean(self, k: int) -> dict:
         """sigma of the measurement minus the mean of k runs (k = 1: `sigma`)."""
@@ -691,10 +727,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         base = observe_twin(dirs["baseline"], protocol)
         reps = [observe_twin(dirs[rn], protocol) for rn in replicates]
         run_var = _run_variance([base] + reps)
-        n_roi = {k: meas.values["wetted_area_cm2"] / (ds.voxel_m * 100) ** 2 for k in OBSERVABLES}
-        # the scanner's documented voxel noise (SPEC 2; a protocol sheet does not carry it)
-        noise_args = (observation.Protocol.noise_std_cm_s, n_roi, dc["floor_fraction"],
-                      int(dc["noise_window_dynamics"]))
+        noise_args = (dc["floor_fraction"], int(dc["noise_window_dynamics"]))
         sigma = _sigma(run_var, base, *noise_args)
         sigma_r = _sigma(run_var, base, *noise_args,
                          runs_factor=1.0 + 1.0 / (len(reps) - pairs + 1))
@@ -985,7 +1018,6 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         segs = sorted(st.ds.slices)
         aft, bef, sig = after_twin[st.name], before_twin[st.name], sigma_k[st.name]
         v_key = "mean_velocity_cm_s"
-        n_roi = st.meas.values["wetted_area_cm2"] / (st.ds.voxel_m * 100) ** 2
         for i, seg in enumerate(segs):
             key = f"{st.name}/seg{seg}"
             v_m = st.meas.values[v_key][i, h]
@@ -995,8 +1027,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
             # mean of seeds_k runs: they differ by (1 + 1/seeds_k) x the run-to-run variance
             # (baseline and replicates), plus the scanner's noise on the ROI mean
             f = float(np.nansum((1.0 + 1.0 / seeds_k) * st.run_var[v_key][i, h])
-                      + np.nansum(observation.Protocol.noise_std_cm_s ** 2
-                                  / np.maximum(n_roi[i, h], 1)))
+                      + np.nansum(st.base.scanner_var[v_key][i, h]))
             tss_floor[key] = round(f, 6)
             zb = np.concatenate([((st.meas.values[k] - bef.values[k]) / sig[k])[i, h]
                                  for k in OBSERVABLES])
@@ -1077,4 +1108,4 @@ def _offset(obs: Observed, c: float) -> Observed:
     vel = {s: v + c for s, v in obs.velocity.items()}
     values = dict(obs.values)
     values["mean_velocity_cm_s"] = obs.values["mean_velocity_cm_s"] + c
-    return Observed(values, vel, obs.roi)
+    return Observed(values, vel, obs.roi, obs.scanner_var)

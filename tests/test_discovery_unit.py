@@ -10,7 +10,7 @@ import shutil
 import numpy as np
 import pytest
 
-from dcmdt import discovery
+from dcmdt import discovery, observation
 from dcmdt.config import load_config, resolve
 from dcmdt.effects import effect_override
 
@@ -185,7 +185,8 @@ def test_an_unresolved_signature_is_never_named():
 
 def _noise_runs(rng, count, scale, shape=(3, 2000)):
     return [discovery.Observed({k: scale * rng.normal(size=shape) for k in discovery.OBSERVABLES},
-                               {}, {}) for _ in range(count)]
+                               {}, {}, {k: np.zeros(shape) for k in discovery.OBSERVABLES})
+            for _ in range(count)]
 
 
 @pytest.mark.parametrize("replicates", [3, 7])
@@ -199,8 +200,7 @@ def test_sigma_is_that_of_the_difference_it_standardises(replicates):
     rng = np.random.default_rng(7)
     runs = _noise_runs(rng, 1 + replicates, 0.7)
     var = discovery._run_variance(runs)
-    no_scanner = {k: np.full((3, 2000), np.inf) for k in discovery.OBSERVABLES}
-    args = (runs[0], 0.0, no_scanner, 0.0, 5)
+    args = (runs[0], 0.0, 5)
     truth, single = _noise_runs(rng, 2, 0.7)
     mean_r = discovery._mean_of(_noise_runs(rng, replicates, 0.7))
     nu = 5 * replicates
@@ -221,8 +221,7 @@ def test_a_weak_effect_is_calibrated_against_the_sigma_of_a_mean():
     rng = np.random.default_rng(11)
     runs = _noise_runs(rng, 4, 0.7)
     var = discovery._run_variance(runs)
-    no_scanner = {k: np.full((3, 2000), np.inf) for k in discovery.OBSERVABLES}
-    noise_args = (0.0, no_scanner, 0.0, 5)
+    noise_args = (0.0, 5)
     sigma = discovery._sigma(var, runs[0], *noise_args)
     st = discovery.ConditionState(None, "c", None, None, None, runs[0], runs[1:], [1, 2], var,
                                   sigma, None, {}, noise_args)
@@ -290,6 +289,34 @@ def test_a_dry_slice_is_observed_as_no_fluid():
     for k in discovery.OBSERVABLES:
         np.testing.assert_array_equal(both[k][0], alone[k][0])
     assert both["wetted_area_cm2"][0, 0] == pytest.approx(12 * 0.4 ** 2)
+
+
+def test_the_twin_is_seen_through_the_scanner_in_expectation():
+    """A slice of fluid at rest (a 24 x 40-voxel pool on its bottom wall, u = 0): through the
+    scanner's documented noise (0.0064 cm/s per voxel, mean 0.000432) the ROI-mean velocity's
+    expectation is the noise mean and its variance std^2 / N (N = 960 voxels: the analytic
+    answer, within the 32 realisations' sampling error, +-25 % at 1 sd: 60 % allowed); the
+    wetted area is unchanged (noise does not move the ROI); the bottom-wall shear rate, 0
+    without noise, is biased upward (the noise's gradient at the wall does not average out of
+    the shear the metrics take), by more than its own sd: the bias a noise-free twin left in
+    every null's residual at the quick profile (docs/discovery.md)."""
+    shape = (6, 60, 60)
+    roi = np.zeros(shape, dtype=bool)
+    roi[:, 30:54, 10:50] = True
+    vel = np.where(roi, 0.0, np.nan)
+    pr = observation.Protocol(segments=(10,), voxel_m=1.1e-3, matrix=60, dynamics=6,
+                              dynamic_s=2.0, noise=False)
+    clean = discovery._observables({10: vel}, {10: roi}, pr.voxel_m, pr.dynamic_times_s())
+    mean, var = discovery._through_scanner({10: vel}, {10: roi}, pr)
+    std, n = observation.Protocol.noise_std_cm_s, roi[0].sum()
+    v = "mean_velocity_cm_s"
+    assert np.allclose(mean[v], observation.Protocol.noise_mean_cm_s, atol=3 * std / np.sqrt(n * 32))
+    assert np.allclose(var[v], std ** 2 / n, rtol=0.6)
+    assert np.allclose(mean["wetted_area_cm2"], clean["wetted_area_cm2"], rtol=1e-12, atol=0)
+    assert np.all(var["wetted_area_cm2"] < 1e-20)
+    shear = "bottom_wall_shear_rate_s"
+    assert np.allclose(clean[shear], 0.0)
+    assert np.all(mean[shear] > np.sqrt(var[shear]))
 
 
 def test_a_dry_slice_is_flagged_by_its_wetted_area(monkeypatch):
