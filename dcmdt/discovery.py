@@ -3,11 +3,12 @@ missing effect explains it, its calibrated size, and how much of the gap it clos
 
 Method (docs/discovery.md):
 1. Observables, per condition, slice and dynamic, from the measured maps and from the twin seen
-   by the same scanner (noise off): ROI-mean velocity, wetted area, bottom-wall shear rate.
+   by the same scanner in expectation over its noise (_through_scanner): ROI-mean velocity,
+   wetted area, bottom-wall shear rate.
 2. Noise: replicate baselines (other seeds of the perturbed start; `replicates`, 3) and the
    baseline measure the twin's own chaotic spread, the run-to-run variance v; sigma^2 of a
-   difference = (2 v for one run, (1 + 1/R) v for a mean of R) + scanner noise + a model-form
-   floor.
+   difference = (2 v for one run, (1 + 1/R) v for a mean of R) + the scanner noise's variance
+   + a model-form floor.
 3. Signatures: one run per candidate at its probe magnitude, with the baseline's seed (common
    random numbers), s_k = (y_k - y_0) / probe; a weak one (signal-to-noise below
    `signature_snr_refine`) in contention (evidence in a selection) is averaged over
@@ -160,7 +161,8 @@ def load_data_sets(path: Path) -> list[measured.MeasuredDataSet]:
 
 
 def twin_protocol(ds: measured.MeasuredDataSet, n_dynamics: int) -> observation.Protocol:
-    """The measurement's scanner, noise off, for the first `n_dynamics` dynamics."""
+    """The measurement's scanner for the first `n_dynamics` dynamics, noise off (the twin's
+    maps; its noise is added in expectation by _through_scanner)."""
     pr = ds.protocol
     dyn = float(pr["dynamic_duration_s"])
     return observation.Protocol(
