@@ -210,6 +210,7 @@ def _through_scanner(vel: dict, roi: dict, protocol: observation.Protocol
     """(mean, variance) of each observable over the scanner noise's realisations, the noise
     added to the phase as the forward model adds it (observation.SliceAccumulator.images)."""
     rng = np.random.default_rng(SCANNER_SEED)
+    # the scanner's documented voxel noise (SPEC 2), as σ took it before the realisations
     pr, venc = observation.Protocol, protocol.venc_cm_s
     times = protocol.dynamic_times_s()
     runs = []
