@@ -208,7 +208,7 @@ SCANNER_SEED = 20261222
 def _through_scanner(vel: dict, roi: dict, protocol: observation.Protocol
                      ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
     """(mean, variance) of each observable over the scanner noise's realisations, the noise
-    added to the phase as the forward model adds it (observation.SliceAccumulator.images)."""
+    added to the phase and wrapped as the forward model does (observation.phase_velocity)."""
     rng = np.random.default_rng(SCANNER_SEED)
     # the scanner's documented voxel noise (SPEC 2), as σ took it before the realisations
     pr, venc = observation.Protocol, protocol.venc_cm_s
@@ -219,7 +219,7 @@ def _through_scanner(vel: dict, roi: dict, protocol: observation.Protocol
         for seg in sorted(vel):
             noise = rng.normal(pr.noise_mean_cm_s, pr.noise_std_cm_s, size=vel[seg].shape)
             with np.errstate(invalid="ignore"):
-                wrapped = venc / np.pi * np.angle(np.exp(1j * np.pi * (vel[seg] + noise) / venc))
+                wrapped = observation.phase_velocity(np.pi * (vel[seg] + noise) / venc, venc)
             noisy[seg] = np.where(roi[seg], wrapped, np.nan)
         runs.append(_observables(noisy, roi, protocol.voxel_m, times))
     stack = {k: np.stack([r[k] for r in runs]) for k in OBSERVABLES}

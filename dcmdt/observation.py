@@ -114,6 +114,12 @@ def _axis_overlap(c: np.ndarray, half: float, edges_lo: float, delta: float, n: 
     return np.clip(idx, 0, n - 1), length
 
 
+def phase_velocity(phase: np.ndarray, venc_cm_s: float) -> np.ndarray:
+    """The velocity a phase encodes (cm/s), wrapped into [-VENC, VENC): phase-contrast
+    aliasing."""
+    return venc_cm_s / np.pi * np.angle(np.exp(1j * phase))
+
+
 @functools.lru_cache(maxsize=8)
 def _slab_kernel_table(h: float, d: float, n: int = 160):
     """F(|xi|, rho) = integral over the slab |x| <= d/2 of the Lucy kernel W(sqrt((x - xi)^2 +
@@ -279,7 +285,7 @@ class SliceAccumulator:
         with np.errstate(invalid="ignore", divide="ignore"):
             if pr.averaging == "phase":
                 phase = np.angle(self.signal) + np.pi * (background + noise) / pr.venc_cm_s
-                v = pr.venc_cm_s / np.pi * np.angle(np.exp(1j * phase))
+                v = phase_velocity(phase, pr.venc_cm_s)
             else:
                 v = self.linear / self.volume + background + noise
         v = np.where(roi, v, np.nan)
