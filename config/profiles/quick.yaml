@@ -11,3 +11,10 @@ numerics:
     # the effective viscosities those coefficients give (the same measurement; recorded in
     # run.json's viscosity_calibration)
     morris_effective_pa_s: {LOVIS: 0.0286, HIVIS: 0.0837}
+discovery:
+  candidates:
+    # the 0.5 s probe of config.yaml read signal-to-noise 1.06 (one seed), 1.27 (two) against
+    # the twin's run-to-run spread in quick's 20 s window: unresolved, and both timing cases
+    # were named none; a shift's response grows with the probe, the twin's noise does not: the
+    # 1 s probe reads 4.6 at one seed and both are named (docs/discovery.md, 2026-12-23)
+    timing_offset_s: {probe: 1.0}
