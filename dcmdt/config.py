@@ -110,6 +110,16 @@ def validate_config(cfg: Mapping) -> None:
                           f"({dc['replicates']}): a refined signature pairs its probe runs with "
                           "the baseline and the first replicates, and at least one replicate must "
                           "stay independent of every probe")
+    for name, c in dc["candidates"].items():
+        lo, hi = c["bounds"]
+        # the probe is a point of the calibration's parabola and a run of the effect: one
+        # beyond the bounds would simulate a theta the verdict may never report
+        if not lo < hi:
+            raise ConfigError(f"config key 'discovery.candidates.{name}.bounds' has value "
+                              f"{c['bounds']!r}; allowed: [low, high] with low < high")
+        if not lo <= c["probe"] <= hi:
+            raise ConfigError(f"config key 'discovery.candidates.{name}.probe' has value "
+                              f"{c['probe']!r}; allowed: within its bounds {c['bounds']!r}")
 
 
 def _kernel_table(nset: Mapping, key: str) -> dict:

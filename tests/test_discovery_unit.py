@@ -241,6 +241,17 @@ def test_signature_seeds_beyond_the_replicates_are_refused_at_load():
         load_config("test", {"discovery": {"replicates": 2, "signature_seeds": 3}})
 
 
+@pytest.mark.parametrize("candidate, message", [
+    ({"probe": 5.0},
+     r"timing_offset_s\.probe' has value 5\.0; allowed: within its bounds \[-3\.0, 3\.0\]"),
+    ({"probe": 0.5, "bounds": [1.0, -1.0]},
+     r"timing_offset_s\.bounds' has value \[1\.0, -1\.0\]; allowed: \[low, high\] with low < high"),
+])
+def test_a_probe_outside_its_bounds_is_refused_at_load(candidate, message):
+    with pytest.raises(discovery.ConfigError, match=message):
+        load_config("quick", {"discovery": {"candidates": {"timing_offset_s": candidate}}})
+
+
 def test_calibration_checks_apply_each_criterion():
     """dcmdt.discovery_bench.calibration_checks on rows built by hand: a calibration is met
     only with theta within the tolerance, the TSS's excess over the floor halved (or the floor
