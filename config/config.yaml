@@ -183,7 +183,8 @@ discovery:
   # simulated seconds after settling of every discovery run (signatures, calibration): the
   # measurement's dynamics up to this time are used; null = the measurement's whole scan
   duration_s: 20.0
-  # candidate library: probe magnitude of each signature run and the bounds of the parameter
+  # candidate library: probe magnitude of each signature run (within the bounds: checked at
+  # load) and the bounds of the parameter
   # (rheology: theta = 1 - n of a power law through the Newtonian viscosity at
   # rheology_reference_shear_s; occlusion_scale, membrane_stiffness_scale: theta = scale - 1;
   # segment_irregularity: +theta on odd-numbered, -theta on even-numbered segments)
