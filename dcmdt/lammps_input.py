@@ -355,9 +355,15 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
           "group driven type 2",
           # the schedule changes over seconds: refresh the per-atom drive every ~10 ms
           # (evaluating the formula every step cost 40 % of the run)
-          f"fix drive_state driven store/state {plan.drive_every} v_fy_drive v_fz_drive",
-          "variable fy_now atom f_drive_state[1]", "variable fz_now atom f_drive_state[2]",
-          "fix drive driven addforce 0.0 v_fy_now v_fz_now"]
+          f"fix drive_state driven store/state {plan.drive_every} v_fy_drive v_fz_drive"]
+    # the stored force added at every step: the plugin's fix makes addforce's additions to the
+    # bit without the energy and virial addforce's atom-style variables ask of every pair
+    # style at every step (a quick step x 0.85, docs/engine.md 6)
+    if lammps_plugin.compiled("drive"):
+        L.append(f"fix drive driven {lammps_plugin.DRIVE} drive_state")
+    else:
+        L += ["variable fy_now atom f_drive_state[1]", "variable fz_now atom f_drive_state[2]",
+              "fix drive driven addforce 0.0 v_fy_now v_fz_now"]
     L += [f"fix membrane_damping mobile viscous {C:.6g}",
           "fix integrate_fluid fluid sph", "fix integrate_membrane mobile nve",
           f"fix gravity fluid gravity {p.fluid.gravity_m_s2} vector "

@@ -1,5 +1,5 @@
-"""The twin's compiled LAMMPS plugin: pair styles that the stock ones do more slowly, or not at
-all.
+"""The twin's compiled LAMMPS plugin: pair styles and a fix that the stock ones do more slowly,
+or not at all.
 
 - `dcmdt/drag` (dcmdt/plugin/pair_dcmdt_drag.cpp), the no-slip wall drag. The stock
   `dpd/ext/tstat` at zero temperature computes it, plus a random force of amplitude 0 for which
@@ -17,7 +17,14 @@ all.
   with Lucy's kernel (the stock forces to the last bit, tests/test_plugin.py; used only where
   the switch names `sph`) or Wendland's C2 (`numerics.<set>.kernel: wendland`, which has no
   stock style: positive definite in 3D, so the pressure force does not pair particles,
-  docs/engine.md 7).
+  docs/engine.md 7). Its pair loop reads each neighbour's position, velocity, density and
+  pressure term from one cache line (a step x 0.95, the forces unchanged to the bit).
+- `dcmdt/drive` (dcmdt/plugin/fix_dcmdt_drive.cpp), the segment drive's force: the additions
+  of `fix addforce 0.0 v_fy v_fz` with the atom-style variables `f_drive_state[1]`, `[2]`, to
+  the last bit (tests/test_plugin.py). Fix addforce with atom-style variables asks LAMMPS for
+  the energy and virial at every step, which every pair style then tallies for every pair;
+  this fix reads the stored columns and asks for neither (a quick step x 0.85,
+  docs/engine.md 6).
 
 All are compiled once per LAMMPS build into one library, against the headers the `lammps`
 wheel ships, into ~/.cache/dcmdt/plugin/ (or $XDG_CACHE_HOME), and loaded with `plugin load`.
@@ -26,9 +33,10 @@ the same physics and says why in run.json (`wall_drag`, `density_summation`,
 `fluid_momentum`): slower, and (for the density) other last bits. The hydrostatic subtraction
 (the default numerics since 2026-12-22) and the Wendland kernel exist in the plugin only: they
 then stop the run before it starts, saying what runs without the plugin.
-DCMDT_COMPILED_STYLES chooses for Lucy's scheme: unset or empty, `drag,rhosum`; `none`, the
-stock styles; a comma-separated list of `drag`, `rhosum`, `sph`, those (the bit-identity test
-of the drag runs `rhosum` against `drag,rhosum`).
+DCMDT_COMPILED_STYLES chooses for Lucy's scheme: unset or empty, `drag,rhosum,drive`; `none`,
+the stock styles; a comma-separated list of `drag`, `rhosum`, `sph`, `drive`, those (the
+bit-identity test runs `rhosum` against `drag,rhosum` for the drag, and `drag,rhosum` against
+the default for the drive).
 """
 from __future__ import annotations
 
@@ -44,17 +52,21 @@ from pathlib import Path
 from . import cache_dir, lammps_env
 
 PLUGIN_DIR = Path(__file__).resolve().parent / "plugin"
-# the library's entry point (which registers the styles) and the three styles
+# the library's entry point (which registers the styles), the three pair styles and the fix
 SOURCES = tuple(PLUGIN_DIR / n for n in ("dcmdt_plugin.cpp", "pair_dcmdt_drag.cpp",
-                                         "pair_dcmdt_rhosum.cpp", "pair_dcmdt_sph.cpp"))
+                                         "pair_dcmdt_rhosum.cpp", "pair_dcmdt_sph.cpp",
+                                         "fix_dcmdt_drive.cpp"))
 HEADERS = (PLUGIN_DIR / "dcmdt_pair.h",)        # what the styles share (in the build's key)
 SWITCH = "DCMDT_COMPILED_STYLES"
-DRAG, DENSITY, MOMENTUM = "dcmdt/drag", "dcmdt/rhosum", "dcmdt/sph"
-STOCK = {"drag": "dpd/ext/tstat", "rhosum": "sph/rhosum", "sph": "sph/taitwater/morris"}
-COMPILED = {"drag": DRAG, "rhosum": DENSITY, "sph": MOMENTUM}     # by the switch's names
-# what an unset switch uses: the momentum's compiled copy computes the stock forces to the
-# last bit no faster (docs/engine.md 6a), so Lucy's scheme keeps the stock style by default
-DEFAULT = "drag,rhosum"
+DRAG, DENSITY, MOMENTUM, DRIVE = "dcmdt/drag", "dcmdt/rhosum", "dcmdt/sph", "dcmdt/drive"
+STOCK = {"drag": "dpd/ext/tstat", "rhosum": "sph/rhosum", "sph": "sph/taitwater/morris",
+         "drive": "addforce"}
+COMPILED = {"drag": DRAG, "rhosum": DENSITY, "sph": MOMENTUM,     # by the switch's names
+            "drive": DRIVE}
+# what an unset switch uses: Lucy's scheme without the hydrostatic subtraction keeps the stock
+# momentum style by default (its compiled copy computes the same forces to the last bit; it
+# was no faster before its loop read one cache line per neighbour, docs/engine.md 6a)
+DEFAULT = "drag,rhosum,drive"
 # no fused multiply-adds: the stock styles' build has none, and the drag's bit-identity needs
 # the same rounding of every product and sum
 FLAGS = ("-O2", "-fPIC", "-shared", "-std=c++17", "-ffp-contract=off", "-DLAMMPS_SMALLBIG")
@@ -78,8 +90,8 @@ def wanted() -> frozenset[str]:
     if not names or any(n not in COMPILED for n in names):
         raise ValueError(f"environment variable {SWITCH}={value!r}: allowed are unset or empty "
                          f"({DEFAULT}, the default), 'none' (the stock dpd/ext/tstat, "
-                         "sph/rhosum and sph/taitwater/morris), or a comma-separated list of "
-                         "'drag', 'rhosum' and 'sph'")
+                         "sph/rhosum, sph/taitwater/morris and addforce), or a comma-separated "
+                         "list of 'drag', 'rhosum', 'sph' and 'drive'")
     return frozenset(names)
 
 
@@ -129,8 +141,8 @@ def library() -> tuple[Path | None, str]:
 
 
 def compiled(name: str) -> bool:
-    """Whether the twin uses the compiled style `name` ('drag', 'rhosum' or 'sph') for Lucy's
-    scheme (another kernel has the plugin's density and momentum styles only)."""
+    """Whether the twin uses the compiled style `name` ('drag', 'rhosum', 'sph' or 'drive') for
+    Lucy's scheme (another kernel has the plugin's density and momentum styles only)."""
     return name in wanted() and library()[0] is not None
 
 
@@ -153,13 +165,13 @@ def require(kernel: str, hydrostatic_subtraction: bool = False) -> None:
 
 def choice(kernel: str = "lucy", viscosity: str = "morris",
            hydrostatic_subtraction: bool = False) -> dict[str, str]:
-    """Which style computes the drag, the density and the fluid momentum, and why (run.json's
-    `wall_drag`, `density_summation`, `fluid_momentum`)."""
+    """Which style computes the drag, the density, the fluid momentum and the segment drive,
+    and why (run.json's `wall_drag`, `density_summation`, `fluid_momentum`, `segment_drive`)."""
     lib, why = library()
     out = {}
     for key, name in (("wall_drag", "drag"), ("density_summation", "rhosum"),
-                      ("fluid_momentum", "sph")):
-        if name != "drag" and (kernel != "lucy" or hydrostatic_subtraction):
+                      ("fluid_momentum", "sph"), ("segment_drive", "drive")):
+        if name in ("rhosum", "sph") and (kernel != "lucy" or hydrostatic_subtraction):
             # the density's Lucy scheme sums sph/rhosum's quartic kernel: no kernel named
             named = f" {kernel}" if name == "sph" or kernel != "lucy" else ""
             extra = (" with the hydrostatic subtraction"

@@ -1,7 +1,8 @@
 """The twin's compiled plugin (dcmdt.lammps_plugin). The drag style `dcmdt/drag` computes the
 stock `dpd/ext/tstat`'s zero-temperature force without drawing the noise it would scale by 0,
-so a twin run must be the same to the last bit with either (the known answer here is the stock
-style's own run). The density style `dcmdt/rhosum` sums sph/rhosum's kernel over a half list:
+and the fix `dcmdt/drive` makes fix addforce's additions without its atom-style variables, so
+a twin run must be the same to the last bit with either (the known answer here is the stock
+styles' own run). The density style `dcmdt/rhosum` sums sph/rhosum's kernel over a half list:
 its densities must equal the stock style's to rounding (the known answer: the stock style on
 the same configuration). A machine without a compiler must get the stock styles and be told
 why."""
@@ -108,27 +109,42 @@ def test_a_bad_switch_stops_the_run_before_anything_is_written(fresh_choice, tmp
     assert not out.exists()
 
 
-@pytest.mark.lammps
-def test_compiled_drag_run_is_bit_identical_to_the_stock_style(tmp_path):
-    """Two test-profile runs side by side, one rank each: settling and 0.5 s of fast wave,
-    both with the compiled density style, one with the compiled drag, one with the stock."""
-    args = ("--profile", "test", "--speed", "fast", "--duration", "0.5", "--ranks", "1")
-    runs = {"plugin": tmp_path / "plugin", "stock": tmp_path / "stock"}
-    procs = [start_simulation(runs["plugin"], *args),
-             start_simulation(runs["stock"], *args,
-                              env={**os.environ, lammps_plugin.SWITCH: "rhosum"})]
-    assert [pr.wait() for pr in procs] == [0, 0]
-    meta = {k: json.loads((d / "run.json").read_text()) for k, d in runs.items()}
-    assert meta["plugin"]["wall_drag"].startswith("dcmdt/drag (compiled plugin")
-    assert meta["stock"]["wall_drag"] == f"dpd/ext/tstat (stock: {lammps_plugin.SWITCH} leaves it out)"
-    assert {m["density_summation"].split()[0] for m in meta.values()} == {"dcmdt/rhosum"}
+def _same_outputs(a, b) -> None:
+    """Two run directories' thermo, wall displacement and fluid frames, byte for byte."""
     for name in ("thermo.csv", "wall_displacement.csv"):
-        assert (runs["plugin"] / name).read_bytes() == (runs["stock"] / name).read_bytes(), name
-    frames = sorted(p.name for p in (runs["stock"] / "frames").glob("*.gz"))
-    assert frames and frames == sorted(p.name for p in (runs["plugin"] / "frames").glob("*.gz"))
+        assert (a / name).read_bytes() == (b / name).read_bytes(), name
+    frames = sorted(p.name for p in (b / "frames").glob("*.gz"))
+    assert frames and frames == sorted(p.name for p in (a / "frames").glob("*.gz"))
     for f in frames:
-        with gzip.open(runs["plugin"] / "frames" / f) as a, gzip.open(runs["stock"] / "frames" / f) as b:
-            assert a.read() == b.read(), f
+        with gzip.open(a / "frames" / f) as fa, gzip.open(b / "frames" / f) as fb:
+            assert fa.read() == fb.read(), f
+
+
+@pytest.mark.lammps
+def test_compiled_drag_and_drive_runs_are_bit_identical_to_the_stock_styles(tmp_path):
+    """Three test-profile runs side by side, one rank each: settling and 0.5 s of fast wave,
+    all with the compiled density style. The default (compiled drag and drive) against the
+    stock drive (fix addforce with atom-style variables), and that against the stock drag
+    (dpd/ext/tstat at zero temperature): each pair differs in one style only."""
+    args = ("--profile", "test", "--speed", "fast", "--duration", "0.5", "--ranks", "1")
+    runs = {"plugin": tmp_path / "plugin", "addforce": tmp_path / "addforce",
+            "stock": tmp_path / "stock"}
+    switch = {"addforce": "drag,rhosum", "stock": "rhosum"}
+    procs = [start_simulation(d, *args, env={**os.environ, lammps_plugin.SWITCH: switch[k]}
+                              if k in switch else None) for k, d in runs.items()]
+    assert [pr.wait() for pr in procs] == [0, 0, 0]
+    meta = {k: json.loads((d / "run.json").read_text()) for k, d in runs.items()}
+    leaves_out = f"(stock: {lammps_plugin.SWITCH} leaves it out)"
+    assert meta["plugin"]["wall_drag"].startswith("dcmdt/drag (compiled plugin")
+    assert meta["addforce"]["wall_drag"].startswith("dcmdt/drag (compiled plugin")
+    assert meta["stock"]["wall_drag"] == f"dpd/ext/tstat {leaves_out}"
+    assert meta["plugin"]["segment_drive"].startswith("dcmdt/drive (compiled plugin")
+    assert meta["addforce"]["segment_drive"] == meta["stock"]["segment_drive"] == f"addforce {leaves_out}"
+    assert {m["density_summation"].split()[0] for m in meta.values()} == {"dcmdt/rhosum"}
+    assert "fix drive driven dcmdt/drive drive_state" in (runs["plugin"] / "in.lmp").read_text()
+    assert "fix drive driven addforce 0.0 v_fy_now v_fz_now" in (runs["addforce"] / "in.lmp").read_text()
+    _same_outputs(runs["plugin"], runs["addforce"])
+    _same_outputs(runs["addforce"], runs["stock"])
 
 
 @pytest.fixture(scope="module")

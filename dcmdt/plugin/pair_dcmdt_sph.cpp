@@ -45,6 +45,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <vector>
 
 using namespace LAMMPS_NS;
 
@@ -70,36 +71,59 @@ class PairDcmdtSph : public dcmdt::PairBase {
     double *desph = atom->desph;
     double *drho = atom->drho;
     const int *type = atom->type;
-    const int nlocal = atom->nlocal;
+    const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
     const int newton_pair = force->newton_pair;
     const int inum = list->inum;
     const int *ilist = list->ilist;
+    // gather what a pair reads of each particle into one cache line and what it writes into
+    // another; the arithmetic and its order are unchanged, so the sums are the same to the bit
+    pack(nall);
+    for (int k = 0; k < nall; k++) {
+      In &a = in[k];
+      a.x = x[k][0]; a.y = x[k][1]; a.z = x[k][2];
+      a.vx = v[k][0]; a.vy = v[k][1]; a.vz = v[k][2];
+      a.rho = rho[k];
+      const int t = type[k];
+      if (rho0[t] != 0.0) {
+        const double tmp = rho[k] / rho0[t];
+        const double p3 = tmp * tmp * tmp;
+        a.p = (B[t] * (p3 * p3 * tmp - 1.0) - hydro_p(t, x[k])) / (rho[k] * rho[k]);
+      } else {
+        a.p = 0.0;
+      }
+      Out &o = out[k];
+      o.fx = f[k][0]; o.fy = f[k][1]; o.fz = f[k][2]; o.drho = drho[k]; o.desph = desph[k];
+    }
     for (int ii = 0; ii < inum; ii++) {
       const int i = ilist[ii];
-      const double xtmp = x[i][0], ytmp = x[i][1], ztmp = x[i][2];
-      const double vxtmp = v[i][0], vytmp = v[i][1], vztmp = v[i][2];
+      const In &ai = in[i];
+      Out &oi = out[i];
+      const double xtmp = ai.x, ytmp = ai.y, ztmp = ai.z;
+      const double vxtmp = ai.vx, vytmp = ai.vy, vztmp = ai.vz;
+      const double rhoi = ai.rho;
       const int itype = type[i];
       const int *jlist = list->firstneigh[i];
       const int jnum = list->numneigh[i];
       const double imass = mass[itype];
-      double tmp = rho[i] / rho0[itype];
-      double fi = tmp * tmp * tmp;
-      const double ph_i = hydro_p(itype, x[i]);
-      fi = (B[itype] * (fi * fi * tmp - 1.0) - ph_i) / (rho[i] * rho[i]);
-      if (ph_i > 0.0) {                     // the hydrostatic state's gradient, exactly
-        const double w = -imass * rho0[itype] / rho[i];
-        f[i][0] += w * g[0]; f[i][1] += w * g[1]; f[i][2] += w * g[2];
+      const double fi = ai.p;
+      if (hydro_p(itype, x[i]) > 0.0) {     // the hydrostatic state's gradient, exactly
+        const double w = -imass * rho0[itype] / rhoi;
+        oi.fx += w * g[0]; oi.fy += w * g[1]; oi.fz += w * g[2];
       }
+      const double *cutsq_i = cutsq[itype];
+      const double *cut_i = cut[itype];
+      const double *visc_i = viscosity[itype];
       for (int jj = 0; jj < jnum; jj++) {
         const int j = jlist[jj] & NEIGHMASK;
-        const double delx = xtmp - x[j][0];
-        const double dely = ytmp - x[j][1];
-        const double delz = ztmp - x[j][2];
+        const In &aj = in[j];
+        const double delx = xtmp - aj.x;
+        const double dely = ytmp - aj.y;
+        const double delz = ztmp - aj.z;
         const double rsq = delx * delx + dely * dely + delz * delz;
         const int jtype = type[j];
-        const double jmass = mass[jtype];
-        if (rsq < cutsq[itype][jtype]) {
-          const double h = cut[itype][jtype];
+        if (rsq < cutsq_i[jtype]) {
+          const double jmass = mass[jtype];
+          const double h = cut_i[jtype];
           const double ih = 1.0 / h;
           const double ihsq = ih * ih;
           double wfd = h - sqrt(rsq);
@@ -107,33 +131,36 @@ class PairDcmdtSph : public dcmdt::PairBase {
             wfd = -66.845076098596053812e0 * wfd * wfd * wfd * ihsq * ihsq * ihsq * ihsq;
           else
             wfd = -25.066903536973515383e0 * wfd * wfd * ihsq * ihsq * ihsq * ih;
-          tmp = rho[j] / rho0[jtype];
-          double fj = tmp * tmp * tmp;
-          fj = (B[jtype] * (fj * fj * tmp - 1.0) - hydro_p(jtype, x[j])) / (rho[j] * rho[j]);
-          const double velx = vxtmp - v[j][0];
-          const double vely = vytmp - v[j][1];
-          const double velz = vztmp - v[j][2];
+          const double fj = aj.p;
+          const double velx = vxtmp - aj.vx;
+          const double vely = vytmp - aj.vy;
+          const double velz = vztmp - aj.vz;
           const double delVdotDelR = delx * velx + dely * vely + delz * velz;
-          double fvisc = 2 * viscosity[itype][jtype] / (rho[i] * rho[j]);
+          double fvisc = 2 * visc_i[jtype] / (rhoi * aj.rho);
           fvisc *= imass * jmass * wfd;
           const double fpair = -imass * jmass * (fi + fj) * wfd;
           const double deltaE =
               -0.5 * (fpair * delVdotDelR + fvisc * (velx * velx + vely * vely + velz * velz));
-          f[i][0] += delx * fpair + velx * fvisc;
-          f[i][1] += dely * fpair + vely * fvisc;
-          f[i][2] += delz * fpair + velz * fvisc;
-          drho[i] += jmass * delVdotDelR * wfd;
-          desph[i] += deltaE;
+          oi.fx += delx * fpair + velx * fvisc;
+          oi.fy += dely * fpair + vely * fvisc;
+          oi.fz += delz * fpair + velz * fvisc;
+          oi.drho += jmass * delVdotDelR * wfd;
+          oi.desph += deltaE;
           if (newton_pair || j < nlocal) {
-            f[j][0] -= delx * fpair + velx * fvisc;
-            f[j][1] -= dely * fpair + vely * fvisc;
-            f[j][2] -= delz * fpair + velz * fvisc;
-            desph[j] += deltaE;
-            drho[j] += imass * delVdotDelR * wfd;
+            Out &oj = out[j];
+            oj.fx -= delx * fpair + velx * fvisc;
+            oj.fy -= dely * fpair + vely * fvisc;
+            oj.fz -= delz * fpair + velz * fvisc;
+            oj.desph += deltaE;
+            oj.drho += imass * delVdotDelR * wfd;
           }
           if (evflag) ev_tally(i, j, nlocal, newton_pair, 0.0, 0.0, fpair, delx, dely, delz);
         }
       }
+    }
+    for (int k = 0; k < nall; k++) {
+      const Out &o = out[k];
+      f[k][0] = o.fx; f[k][1] = o.fy; f[k][2] = o.fz; drho[k] = o.drho; desph[k] = o.desph;
     }
     if (vflag_fdotr) virial_fdotr_compute();
   }
@@ -191,6 +218,16 @@ class PairDcmdtSph : public dcmdt::PairBase {
   }
   double **cut = nullptr, **viscosity = nullptr;
   double *rho0 = nullptr, *B = nullptr;
+  // per-particle copies for the pair loop: what a pair reads (p: the pressure term
+  // (p - p_h) / rho^2) and what it sums into
+  struct alignas(64) In { double x, y, z, vx, vy, vz, rho, p; };
+  struct Out { double fx, fy, fz, drho, desph; };
+  std::vector<In> in;
+  std::vector<Out> out;
+  void pack(int n)
+  {
+    if ((int) in.size() < n) { in.resize(n); out.resize(n); }
+  }
 };
 
 }    // namespace
