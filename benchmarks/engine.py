@@ -15,6 +15,7 @@ not counted. Medians over `--repeat` runs. Extrapolations:
     python benchmarks/engine.py --cases pairs --repeat 3   # where the pair forces' time goes
     python benchmarks/engine.py --cases target    # issue 2's target, end to end (~4-7 min)
     python benchmarks/engine.py --cases halflist --repeat 3  # half-list density vs stock (~4 min)
+    python benchmarks/engine.py --cases drive --repeat 3     # the drive's fix vs addforce (~5 min)
     python benchmarks/engine.py --cases target --set numerics.consistent.h_over_spacing=2.0
                                 # a config key changed in the measured runs (quick/paper/target)
     python benchmarks/engine.py --cases paper --numerics consistent   # one numerics set only
@@ -41,6 +42,12 @@ The halflist case measures the twin's density summation on a half neighbour list
 style `dcmdt/rhosum`, dcmdt/plugin/pair_dcmdt_rhosum.cpp) against the stock sph/rhosum it
 replaces: how far its densities and forces are from the stock style's on a mid-wave restart,
 and its cost beside the stock style's (docs/engine.md 6a).
+
+The drive case measures the plugin's segment-drive fix (`dcmdt/drive`,
+dcmdt/plugin/fix_dcmdt_drive.cpp) against the `fix addforce` with atom-style variables it
+replaces, on a mid-wave restart at quick and paper resolution: whether 500 integrated steps end
+in the same positions, velocities and forces to the last digit (1 and 2 ranks), and the whole
+step's cost side by side (docs/engine.md 6).
 
 The rheology case compares whole-run wall time (LAMMPS set-ups and the Python strain-rate
 update between the sub-runs included), measured side by side in one invocation.
@@ -118,7 +125,7 @@ def run_case(profile: str, numerics: str, ranks: int, wave_s: float, workdir: Pa
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--cases", choices=("all", "quick", "paper", "rheology", "knobs", "pairs",
-                                        "target", "halflist"),
+                                        "target", "halflist", "drive"),
                     default="all")
     ap.add_argument("--wave", type=float, default=1.0, help="simulated seconds of wave per case")
     ap.add_argument("--repeat", type=int, default=1)
@@ -143,6 +150,9 @@ def main() -> None:
         return
     if args.cases == "halflist":
         halflist_cost(args)
+        return
+    if args.cases == "drive":
+        drive_cost(args)
         return
     profiles = ["quick", "paper"] if args.cases == "all" else [args.cases]
     results = []
@@ -400,6 +410,58 @@ def halflist_cost(args) -> None:
                 "half_over_stock": {"pair_frozen": ratio("pair_half", "pair_stock"),
                                     **{f"{x}_{r}_ranks": ratio(f"{x}_half_{r}", f"{x}_stock_{r}")
                                        for r in rank_sets for x in ("step", "neigh")}},
+                "samples_ms": {k: [round(x, 4) for x in v] for k, v in t.items()}}
+            print(json.dumps(out["profiles"][profile]), file=sys.stderr, flush=True)
+    print(json.dumps(out, indent=2))
+
+
+def _end_state(script: str, workdir: Path, name: str, steps: int, ranks: int) -> str:
+    """Positions, velocities and forces of every atom (sorted by id, 17 digits) after `steps`
+    integrated steps of `script`."""
+    dump = workdir / f"{name}.txt"
+    _lammps_log(script + f"\nrun {steps}\nwrite_dump all custom {dump.name} id x y z vx vy vz "
+                "fx fy fz modify sort id format float %.17g\n", workdir, name, ranks)
+    return dump.read_text().split("ITEM: ATOMS", 1)[1]
+
+
+def drive_cost(args) -> None:
+    """The plugin's segment-drive fix against fix addforce with atom-style variables (the
+    stock way to add the stored drive), at quick and paper resolution on a mid-wave restart:
+    the same end state after 500 steps (1 and 2 ranks), then the whole step, medians of
+    `--repeat` interleaved repeats (one rank; two ranks at quick)."""
+    from dcmdt import lammps_plugin, verification
+    steps = {"quick": 2000, "paper": 300}
+    fix = f"fix drive driven {lammps_plugin.DRIVE} drive_state"
+    stock = ("variable fy_now atom f_drive_state[1]\nvariable fz_now atom f_drive_state[2]\n"
+             "fix drive driven addforce 0.0 v_fy_now v_fz_now")
+    if not lammps_plugin.compiled("drive"):
+        raise SystemExit(f"drive benchmark: the plugin's drive is not in use: "
+                         f"{lammps_plugin.choice()['segment_drive']}")
+    out = {"benchmark": "engine_drive", "repeat": args.repeat, "steps": steps, "profiles": {}}
+    with tempfile.TemporaryDirectory() as tmp:
+        for profile in ("quick", "paper"):
+            run = run_case(profile, "consistent", 2, 1.0 if profile == "quick" else 0.1, Path(tmp))
+            if run["status"] != "complete":
+                raise SystemExit(f"drive benchmark: the {profile} set-up run failed: {run}")
+            run_dir = Path(run["run_dir"])
+            inputs = {"fix": verification.checkpoint_input(run_dir)}
+            inputs["addforce"] = _replace(inputs["fix"], fix, stock)
+            same = {f"{r}_ranks": _end_state(inputs["fix"], run_dir, f"end_fix_{r}", 500, r)
+                    == _end_state(inputs["addforce"], run_dir, f"end_addforce_{r}", 500, r)
+                    for r in (1, 2)}
+            rank_sets = (1, 2) if profile == "quick" else (1,)
+            t = {f"{v}_{r}": [] for r in rank_sets for v in inputs}
+            for _ in range(args.repeat):        # interleaved: the machine's drift hits both
+                for r in rank_sets:
+                    for v, text in inputs.items():
+                        t[f"{v}_{r}"].append(_step_ms(text, run_dir, f"{v}_{r}", steps[profile],
+                                                      r)["step"])
+            out["profiles"][profile] = {
+                "particles": run["particles"], "end_state_identical_after_500_steps": same,
+                "median_step_ms": {k: round(statistics.median(v), 3) for k, v in t.items()},
+                "fix_over_addforce": {f"step_{r}_ranks": round(statistics.median(
+                    a / b for a, b in zip(t[f"fix_{r}"], t[f"addforce_{r}"])), 3)
+                    for r in rank_sets},
                 "samples_ms": {k: [round(x, 4) for x in v] for k, v in t.items()}}
             print(json.dumps(out["profiles"][profile]), file=sys.stderr, flush=True)
     print(json.dumps(out, indent=2))
