@@ -23,7 +23,8 @@ not counted. Medians over `--repeat` runs. Extrapolations:
 The target case makes the run issue 2's target names (60 s of slow wave on `quick`, LOVIS,
 fill 0.6, two ranks, the default settling: `quick_60s_wall_s` against 180 s), end to end, and
 beside it the machine's speed: the steady cost of 1 s of wave on `quick`, one rank, with the
-stock styles and skin 0.25 h, as in the cost table of docs/engine.md 6
+stock styles, skin 0.25 h and the support 2.4 spacings without the hydrostatic subtraction, as
+in the cost table of docs/engine.md 6
 (`machine_particle_steps_per_s_per_core`; the table's machine gave 1,585,380), so that figures
 from machines of different speed can be compared.
 
@@ -350,6 +351,17 @@ def _force_difference(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.abs(b[:, 3:] - a[:, 3:]).max() / np.abs(a[:, 3:]).max())
 
 
+def _mid_wave_runs(benchmark: str, tmp: Path):
+    """(profile, set-up run, its directory) at quick and paper resolution, each run through
+    1 s of wave at quick (segment 1 contracting) and 0.1 s at paper, so that its last checkpoint
+    is mid-wave; on 2 ranks, so that the input balances the decomposition (it does not on 1)."""
+    for profile in ("quick", "paper"):
+        run = run_case(profile, "consistent", 2, 1.0 if profile == "quick" else 0.1, tmp)
+        if run["status"] != "complete":
+            raise SystemExit(f"{benchmark} benchmark: the {profile} set-up run failed: {run}")
+        yield profile, run, Path(run["run_dir"])
+
+
 def halflist_cost(args) -> None:
     """The twin's half-list density summation (`dcmdt/rhosum`) against the stock sph/rhosum
     on a mid-wave restart, at quick and paper resolution: first how far its
@@ -363,13 +375,7 @@ def halflist_cost(args) -> None:
         raise SystemExit(f"halflist benchmark: the twin's plugin is not in use: "
                          f"{lammps_plugin.choice()['density_summation']}")
     with tempfile.TemporaryDirectory() as tmp:
-        for profile in ("quick", "paper"):
-            # through 1 s of wave (segment 1 contracting at quick), so the restart is mid-wave;
-            # on 2 ranks, so that the input balances the decomposition (it does not on 1 rank)
-            run = run_case(profile, "consistent", 2, 1.0 if profile == "quick" else 0.1, Path(tmp))
-            if run["status"] != "complete":
-                raise SystemExit(f"halflist benchmark: the {profile} set-up run failed: {run}")
-            run_dir = Path(run["run_dir"])
+        for profile, run, run_dir in _mid_wave_runs("halflist", Path(tmp)):
             half = verification.checkpoint_input(run_dir)
             stock = _replace(half, "dcmdt/rhosum", "sph/rhosum")
             agree, stock_runs = {}, {}
@@ -439,11 +445,7 @@ def drive_cost(args) -> None:
                          f"{lammps_plugin.choice()['segment_drive']}")
     out = {"benchmark": "engine_drive", "repeat": args.repeat, "steps": steps, "profiles": {}}
     with tempfile.TemporaryDirectory() as tmp:
-        for profile in ("quick", "paper"):
-            run = run_case(profile, "consistent", 2, 1.0 if profile == "quick" else 0.1, Path(tmp))
-            if run["status"] != "complete":
-                raise SystemExit(f"drive benchmark: the {profile} set-up run failed: {run}")
-            run_dir = Path(run["run_dir"])
+        for profile, run, run_dir in _mid_wave_runs("drive", Path(tmp)):
             inputs = {"fix": verification.checkpoint_input(run_dir)}
             inputs["addforce"] = _replace(inputs["fix"], fix, stock)
             same = {f"{r}_ranks": _end_state(inputs["fix"], run_dir, f"end_fix_{r}", 500, r)
@@ -473,10 +475,13 @@ def target_cost(sets: tuple[str, ...] = ()) -> None:
     from dcmdt import lammps_plugin
     target_s = 180.0
     with tempfile.TemporaryDirectory() as tmp:
-        # the machine's speed with the stock styles and the skin 0.25 h, as the table was
-        # measured
+        # the machine's speed with the stock styles, the skin 0.25 h and the support 2.4
+        # spacings without the hydrostatic subtraction, as the table was measured (the
+        # subtraction exists in the plugin only)
         ref = run_case("quick", "consistent", 1, 1.0, Path(tmp),
-                       extra=("--set", "numerics.neighbor_skin_over_h=0.25"),
+                       extra=("--set", "numerics.neighbor_skin_over_h=0.25",
+                              "--set", "numerics.consistent.h_over_spacing=2.4",
+                              "--set", "numerics.consistent.hydrostatic_subtraction=false"),
                        env={**os.environ, lammps_plugin.SWITCH: "none"})
         run = run_case("quick", "consistent", 2, 60.0, Path(tmp),
                        extra=("--fluid", "LOVIS", "--fill", "0.6", *sets), short_settle=False)
