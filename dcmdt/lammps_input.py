@@ -358,7 +358,7 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
           f"fix drive_state driven store/state {plan.drive_every} v_fy_drive v_fz_drive"]
     # the stored force added at every step: the plugin's fix makes addforce's additions to the
     # bit without the energy and virial addforce's atom-style variables ask of every pair
-    # style at every step (a quick step x 0.85, docs/engine.md 6)
+    # style at every step (a quick step x 0.88 on one rank, docs/engine.md 6)
     if lammps_plugin.compiled("drive"):
         L.append(f"fix drive driven {lammps_plugin.DRIVE} drive_state")
     else:

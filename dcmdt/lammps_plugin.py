@@ -23,8 +23,8 @@ or not at all.
   of `fix addforce 0.0 v_fy v_fz` with the atom-style variables `f_drive_state[1]`, `[2]`, to
   the last bit (tests/test_plugin.py). Fix addforce with atom-style variables asks LAMMPS for
   the energy and virial at every step, which every pair style then tallies for every pair;
-  this fix reads the stored columns and asks for neither (a quick step x 0.85,
-  docs/engine.md 6).
+  this fix reads the stored columns and asks for neither (a quick step x 0.88 on one
+  rank, docs/engine.md 6).
 
 All are compiled once per LAMMPS build into one library, against the headers the `lammps`
 wheel ships, into ~/.cache/dcmdt/plugin/ (or $XDG_CACHE_HOME), and loaded with `plugin load`.

@@ -12,7 +12,8 @@
    trajectories are the same to the last bit (tests/test_plugin.py). What it saves: fix
    addforce with atom-style variables evaluates them at every step, and in doing so asks
    LAMMPS for the energy and the virial at every step, which the pair styles then tally for
-   every pair (measured 2026-12-24: 5-6 % of a quick step, docs/engine.md 6). This fix reads
+   every pair (measured 2026-12-24: the tallies 5-6 % of a quick step in a profile, the step
+   x 0.88 without them on one rank, docs/engine.md 6). This fix reads
    the stored columns and asks for neither. It has no energy, virial or restart data (nor
    has the twin's addforce: fix_modify energy and virial are off by default). */
 
@@ -23,7 +24,6 @@
 #include "update.h"
 #include "utils.h"
 
-#include <cstring>
 #include <string>
 
 using namespace LAMMPS_NS;
