@@ -80,6 +80,7 @@ def test_without_compiler_or_cache_the_stock_style_is_used_and_why(fresh_choice,
     chosen = lammps_plugin.choice()
     assert chosen["wall_drag"] == f"dpd/ext/tstat (stock: {why})"
     assert chosen["density_summation"] == f"sph/rhosum (stock: {why})"
+    assert chosen["segment_drive"] == f"addforce (stock: {why})"
     p = resolve(load_config("test", NO_SUBTRACTION))
     style = pair_section(p)[0]
     assert " dpd/ext/tstat 0.0 0.0 " in style and " sph/rhosum 1 " in style, style
