@@ -47,7 +47,7 @@ and its cost beside the stock style's (docs/engine.md 6a).
 The drive case measures the plugin's segment-drive fix (`dcmdt/drive`,
 dcmdt/plugin/fix_dcmdt_drive.cpp) against the `fix addforce` with atom-style variables it
 replaces, on a mid-wave restart at quick and paper resolution: whether 500 integrated steps end
-in the same positions, velocities and forces to the last digit (1 and 2 ranks), and the whole
+in the same forces and densities to the last digit (1 and 2 ranks), and the whole
 step's cost side by side (docs/engine.md 6).
 
 The rheology case compares whole-run wall time (LAMMPS set-ups and the Python strain-rate
@@ -421,15 +421,6 @@ def halflist_cost(args) -> None:
     print(json.dumps(out, indent=2))
 
 
-def _end_state(script: str, workdir: Path, name: str, steps: int, ranks: int) -> str:
-    """Positions, velocities and forces of every atom (sorted by id, 17 digits) after `steps`
-    integrated steps of `script`."""
-    dump = workdir / f"{name}.txt"
-    _lammps_log(script + f"\nrun {steps}\nwrite_dump all custom {dump.name} id x y z vx vy vz "
-                "fx fy fz modify sort id format float %.17g\n", workdir, name, ranks)
-    return dump.read_text().split("ITEM: ATOMS", 1)[1]
-
-
 def drive_cost(args) -> None:
     """The plugin's segment-drive fix against fix addforce with atom-style variables (the
     stock way to add the stored drive), at quick and paper resolution on a mid-wave restart:
@@ -448,8 +439,9 @@ def drive_cost(args) -> None:
         for profile, run, run_dir in _mid_wave_runs("drive", Path(tmp)):
             inputs = {"fix": verification.checkpoint_input(run_dir)}
             inputs["addforce"] = _replace(inputs["fix"], fix, stock)
-            same = {f"{r}_ranks": _end_state(inputs["fix"], run_dir, f"end_fix_{r}", 500, r)
-                    == _end_state(inputs["addforce"], run_dir, f"end_addforce_{r}", 500, r)
+            # the forces and densities to the last digit after 500 integrated steps
+            same = {f"{r}_ranks": bool(np.array_equal(*(verification.one_force_evaluation(
+                        text + "\nrun 500", run_dir, f"end_{v}_{r}", r) for v, text in inputs.items())))
                     for r in (1, 2)}
             rank_sets = (1, 2) if profile == "quick" else (1,)
             t = {f"{v}_{r}": [] for r in rank_sets for v in inputs}
