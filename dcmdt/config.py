@@ -154,6 +154,20 @@ def config_hash(cfg: Mapping) -> str:
     return hashlib.sha256(json.dumps(cfg, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
+# The config sections the simulator never reads (`resolve` takes none of them into the typed
+# parameters; tests/test_config.py holds it to that): the workflow's design, the discovery's
+# method and the 2D channel's own runs.
+NOT_SIMULATED = ("workflow", "discovery", "channel")
+
+
+def simulation_hash(cfg: Mapping) -> str:
+    """The hash of what a twin run is made from: the config without NOT_SIMULATED. Two configs
+    with the same simulation hash make the same run, so a run is reused and resumed under it
+    (a discovery setting changed after its runs were made leaves them usable); `config_hash`
+    of the whole config stays the run's record."""
+    return config_hash({k: v for k, v in cfg.items() if k not in NOT_SIMULATED})
+
+
 # ---------------------------------------------------------------------------------------------
 # Typed parameters
 

@@ -28,7 +28,7 @@ import numpy as np
 
 from . import (__version__, calibration, geometry as geo, lammps_env, lammps_input, lammps_plugin,
                motility, rheology)
-from .config import ConfigError, SimulationParams, config_hash
+from .config import ConfigError, SimulationParams, config_hash, simulation_hash
 from .jsonio import write_json
 from .trajectory import read_dump
 
@@ -110,7 +110,24 @@ def code_provenance() -> dict:
 
 
 def provenance(cfg: dict) -> dict:
-    return {"config_hash": config_hash(cfg), **code_provenance()}
+    return {"config_hash": config_hash(cfg), "simulation_hash": simulation_hash(cfg),
+            **code_provenance()}
+
+
+def same_simulation(out: Path, recorded: dict, cfg: dict) -> bool:
+    """Whether the run recorded in `out` (its run.json: `recorded`) is the run `cfg` makes: the
+    same config hash, or the same simulation hash (`config.simulation_hash`: the configs differ
+    only in sections the simulator does not read). A run made before run.json recorded its
+    simulation hash is compared through the config its config.json holds."""
+    if recorded.get("config_hash") == config_hash(cfg):
+        return True
+    theirs = recorded.get("simulation_hash")
+    if theirs is None:
+        try:
+            theirs = simulation_hash(json.loads((Path(out) / "config.json").read_text())["config"])
+        except (OSError, ValueError, KeyError, TypeError):
+            return False
+    return theirs == simulation_hash(cfg)
 
 
 @dataclass
@@ -150,7 +167,7 @@ def check_output_directory(out: Path, cfg: dict, resume: bool) -> dict | None:
             raise ConfigError(f"argument '--out' has value '{out}', a non-empty directory that "
                               "holds no dcmdt run; allowed: a new or empty directory")
         return None
-    if prev.get("config_hash") != config_hash(cfg):
+    if not same_simulation(out, prev, cfg):
         raise ConfigError(f"argument '--out' has value '{out}', which holds another run (config "
                           f"hash {prev.get('config_hash')}, this one {config_hash(cfg)}); "
                           "allowed: a new directory, or the same configuration with --resume")
@@ -367,7 +384,7 @@ def ensure_run(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1,
     outside, out of memory: not a property of the run)."""
     path = Path(out) / "run.json"
     status = json.loads(path.read_text()) if path.exists() else None
-    if status is not None and status.get("config_hash") != config_hash(cfg) \
+    if status is not None and not same_simulation(out, status, cfg) \
             and status.get("status") in ("complete", "failed"):
         raise ConfigError(f"run directory '{out}' holds a {status['status']} run of another "
                           f"configuration (config hash {status.get('config_hash')}, wanted "

@@ -68,6 +68,60 @@ def test_a_complete_run_of_another_configuration_is_not_reused(tmp_path):
     assert ran is False and status["config_hash"] == config_hash(cfg)
 
 
+
+def test_a_run_is_reused_under_a_change_the_simulator_does_not_read(tmp_path):
+    """A complete run is the run of every config that differs from its own only in the
+    sections the simulator never reads (a discovery or workflow setting): reused, whether its
+    run.json records the simulation hash or (a run made before it did) only its config.json;
+    a change of any simulated key, or no config to compare, is refused as before. The run
+    directory is written as simulate writes it, without a simulator: what is tested is
+    ensure_run's decision alone."""
+    import json
+
+    import pytest
+
+    from dcmdt.config import (ConfigError, config_hash, load_config, merge_overrides, resolve,
+                              simulation_hash)
+    from dcmdt.runner import ensure_run
+
+    made = load_config("test")
+    run = tmp_path / "baseline"
+    run.mkdir()
+    (run / "config.json").write_text(json.dumps({"config": made}))
+    later = load_config("test", {"discovery": {"calibration_runs": 1},
+                                 "workflow": {"noise_seed": 7}})
+    assert config_hash(later) != config_hash(made)
+    assert simulation_hash(later) == simulation_hash(made)
+    for recorded in ({"status": "complete", "config_hash": config_hash(made),
+                      "simulation_hash": simulation_hash(made)},
+                     {"status": "complete", "config_hash": config_hash(made)}):
+        (run / "run.json").write_text(json.dumps(recorded))
+        status, ran = ensure_run(resolve(later), later, run)
+        assert ran is False and status["config_hash"] == config_hash(made)
+        other = merge_overrides(later, {"run": {"seed": int(made["run"]["seed"]) + 1}})
+        with pytest.raises(ConfigError, match="baseline.*another configuration"):
+            ensure_run(resolve(other), other, run)
+    (run / "config.json").unlink()
+    with pytest.raises(ConfigError, match="another configuration"):
+        ensure_run(resolve(later), later, run)
+
+
+def test_the_sections_the_simulator_does_not_read_leave_the_parameters_unchanged():
+    """config.NOT_SIMULATED is what a run's reuse leaves out of its identity: changing any
+    key of those sections must leave the typed parameters, all a run is made from, as they
+    were (and a change of a simulated key must not)."""
+    from dcmdt.config import NOT_SIMULATED, load_config, resolve
+
+    base = resolve(load_config("quick")).to_dict()
+    changed = load_config("quick", {"discovery": {"calibration_runs": 1, "replicates": 2,
+                                                  "signature_seeds": 1},
+                                    "workflow": {"slices": [2, 6], "ranks": 3,
+                                                 "noise_seed": 99},
+                                    "channel": {"geometry": {"pockets": 6}}})
+    assert set(NOT_SIMULATED) == {"workflow", "discovery", "channel"}
+    assert resolve(changed).to_dict() == base
+    assert resolve(load_config("quick", {"run": {"duration_s": 7.0}})).to_dict() != base
+
 def test_a_failed_run_is_not_run_again_by_the_code_that_failed_it(tmp_path, monkeypatch):
     """A run of this configuration that the health monitor stopped, made by this committed code,
     this LAMMPS and this rank count, stops again with its recorded cause and step (a resumption
