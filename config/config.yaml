@@ -211,7 +211,8 @@ discovery:
   floor_fraction: 0.02
   # the replicate's squared difference is averaged over this many neighbouring dynamics
   noise_window_dynamics: 5
-  # real-simulator calibration runs after the linear estimate (1 or 2)
+  # real-simulator calibration runs after the linear estimate: 1 (the estimate), 2 (and the
+  # parabola's minimum), 3 (and a bracketing run where the points lie far apart)
   calibration_runs: 2
   # replicate baselines (no effect, seeds seed + seed_offset_replicate + 0, 1, ...): with the
   # baseline they measure the twin's run-to-run spread (sigma, the noise floor); the selection's

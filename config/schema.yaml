@@ -231,7 +231,7 @@ properties:
       floor_fraction: {type: number, minimum: 0, maximum: 1}
       noise_window_dynamics: {type: integer, minimum: 1}
       signature_snr_min: {type: number, minimum: 0}
-      calibration_runs: {type: integer, minimum: 1, maximum: 2}
+      calibration_runs: {type: integer, minimum: 1, maximum: 3}
       replicates: {type: integer, minimum: 1, maximum: 16}
       seed_offset_replicate: {type: integer, minimum: 1}
       signature_seeds: {type: integer, minimum: 1, maximum: 16}

@@ -581,6 +581,26 @@ def _parabola_minimum(points: list[tuple[float, float]], bounds: tuple[float, fl
     return float(min(max(t, a - span / 2, bounds[0]), c + span / 2, bounds[1]))
 
 
+def _bracket_point(points: list[tuple[float, float]], bounds: tuple[float, float],
+                   wide: float = 1.5) -> float | None:
+    """The calibration's bracketing point (`calibration_runs: 3`): where the best of the
+    (theta, chi2) points run lies between two others and the wider of its two intervals is
+    more than `wide` times its own |theta|, the golden-section point of that interval (0.382 of
+    it from the best point), within the bounds; else None. A parabola through points that far
+    apart can sit beside the best point while chi2's minimum lies well inside the wide side:
+    at the quick profile the timing 0.5 s case's parabola through theta = 0, 0.329 and the
+    probe 1.0 had its minimum at 0.344 (docs/discovery.md, 2026-12-24)."""
+    pts = sorted(p for p in points if math.isfinite(p[1]))
+    k = min(range(len(pts)), key=lambda i: pts[i][1]) if pts else 0
+    if not 0 < k < len(pts) - 1:
+        return None
+    t, left, right = pts[k][0], pts[k - 1][0], pts[k + 1][0]
+    side = right if right - t >= t - left else left
+    if abs(side - t) <= wide * abs(t):
+        return None
+    return float(min(max(t + 0.381966 * (side - t), bounds[0]), bounds[1]))
+
+
 def _phase_of(schedule, seg: int, t: float) -> str:
     ev = schedule.events(seg)
     if t < ev["contract_start_s"]:
@@ -997,6 +1017,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                 else:
                     chi0 = chi2_of({st.name: st.pair_bases[:seeds_k] for st in states})
                 pts = [(0.0, chi0), (theta, chi1), (probe, chi_probe)]
+                ran = list(pts)                 # every point run: the bracket's choice
                 if len({round(p[0], 9) for p in pts}) == 3 and math.isfinite(chi1):
                     t2 = _parabola_minimum(pts, c.bounds)
                     # a minimum on a point already run adds no information, only the chaos of
@@ -1010,6 +1031,16 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                                             "source": "simulator (parabola)"})
                         if chi2_ < best[0]:
                             best = (chi2_, t2, obs2)
+                        ran.append((t2, chi2_))
+                    t3 = (_bracket_point(ran, c.bounds) if dc["calibration_runs"] >= 3
+                          else None)
+                    if t3 is not None:
+                        chi3, obs3, _ = real(t3)
+                        calibration.append({"theta": round(t3, 5), "chi2": round(chi3, 3)
+                                            if math.isfinite(chi3) else None,
+                                            "source": "simulator (bracket)"})
+                        if chi3 < best[0]:
+                            best = (chi3, t3, obs3)
                 calibration.append({"points": [(round(a, 5), round(b, 3)) for a, b in pts]})
             _, theta, obs = best
             after_twin = {k: _mean_observed(v) for k, v in obs.items()}

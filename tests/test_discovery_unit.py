@@ -95,6 +95,27 @@ def test_parabola_minimum_of_an_exact_parabola():
     assert discovery._parabola_minimum([(0, 0.0), (1, 1.0), (2, 0.0)], (-5, 5)) is None
 
 
+
+def test_bracket_point_golden_section_of_the_wide_side():
+    """The bracketing run goes 0.382 into the wider interval beside the best point, only when
+    that interval exceeds 1.5 x the best theta, and never past the bounds. On a chi2 with its
+    minimum at 0.5 sampled where the quick timing case's parabola went wrong (0, 0.329, 1.0),
+    the point lands nearer the minimum than the best point run."""
+    f = lambda t: 40.0 * abs(t - 0.5) ** 1.5 + 10.0          # not a parabola
+    pts = [(0.0, f(0.0)), (0.329, f(0.329)), (1.0, f(1.0))]
+    t3 = discovery._bracket_point(pts, (0.0, 3.0))
+    assert t3 == pytest.approx(0.329 + 0.381966 * 0.671)
+    assert abs(t3 - 0.5) < abs(0.329 - 0.5)
+    # a tight bracket (occlusion: -0.25 between -0.282 and 0), a best point at an end, or one
+    # point only: no run
+    assert discovery._bracket_point([(-0.282, 5.0), (-0.25, 4.0), (0.0, 50.0)], (-1, 1)) is None
+    assert discovery._bracket_point([(0.0, 9.0), (0.5, 5.0), (1.0, 1.0)], (0, 3)) is None
+    assert discovery._bracket_point([(0.2, 1.0)], (0, 3)) is None
+    # the left side wider; an infinite chi2 (an unstable point) is not a point; the bounds hold
+    assert discovery._bracket_point([(-1.0, 9.0), (0.1, 1.0), (0.2, 5.0)], (-0.5, 1)) == \
+        pytest.approx(max(0.1 - 0.381966 * 1.1, -0.5))
+    assert discovery._bracket_point([(0.0, 9.0), (0.3, 1.0), (1.0, math.inf)], (0, 3)) is None
+
 def test_every_candidate_is_a_valid_twin_extension():
     """Each candidate at its probe, its mirror and both bounds is a config the engine accepts
     and resolves (a timing offset below -motility.start_s is refused there: the library's

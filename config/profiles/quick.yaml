@@ -12,6 +12,10 @@ numerics:
     # run.json's viscosity_calibration)
     morris_effective_pa_s: {LOVIS: 0.0286, HIVIS: 0.0837}
 discovery:
+  # after the parabola, one run in the wider side of a bracket more than 1.5 x its best theta:
+  # the timing 0.5 s case's parabola through 0, 0.329 and the 1 s probe sat at 0.344, its
+  # held-out TSS excess fell 29 % (docs/discovery.md, 2026-12-24)
+  calibration_runs: 3
   candidates:
     # the 0.5 s probe of config.yaml read signal-to-noise 1.06 (one seed), 1.27 (two) against
     # the twin's run-to-run spread in quick's 20 s window: unresolved, and both timing cases
