@@ -44,6 +44,9 @@ def test_health_and_provenance(slow_run):
     for key in ("config_hash", "code_version", "lammps_version", "seed", "parameters",
                 "particle_steps_per_second", "wall_seconds", "viscosity_calibration"):
         assert key in meta
+    from dcmdt.config import simulation_hash
+    made = json.loads((out / "config.json").read_text())["config"]
+    assert meta["simulation_hash"] == simulation_hash(made) != meta["config_hash"]
     assert "22 Jul 2025" in meta["lammps_version"]
 
 
