@@ -945,6 +945,13 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                     return math.inf, {}, exc
                 return chi2_of(obs), obs, None
 
+            def recorded(th: float, source: str) -> tuple[float, float, dict]:
+                """(chi2, th, runs) of a further calibration point, recorded in the verdict."""
+                chi, obs, _ = real(th)
+                calibration.append({"theta": round(th, 5), "chi2": round(chi, 3)
+                                    if math.isfinite(chi) else None, "source": source})
+                return chi, th, obs
+
             def chi2_of(obs: dict) -> float:
                 """chi2 of the mean of a point's runs (condition -> runs, one per seed) on the
                 calibration dynamics."""
@@ -1024,23 +1031,15 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                     # another run (measured at the quick profile: the parabola at -0.24991 beside
                     # the probe -0.25, the same seeds: chi2 86 against 57)
                     tol = 0.05 * max(abs(theta), abs(probe))
+                    further = []                # (chi2, theta, runs) of the points after
                     if t2 is not None and abs(t2 - theta) > tol and abs(t2 - probe) > tol:
-                        chi2_, obs2, _ = real(t2)
-                        calibration.append({"theta": round(t2, 5), "chi2": round(chi2_, 3)
-                                            if math.isfinite(chi2_) else None,
-                                            "source": "simulator (parabola)"})
-                        if chi2_ < best[0]:
-                            best = (chi2_, t2, obs2)
-                        ran.append((t2, chi2_))
+                        further.append(recorded(t2, "simulator (parabola)"))
+                        ran.append((t2, further[-1][0]))
                     t3 = (_bracket_point(ran, c.bounds) if dc["calibration_runs"] >= 3
                           else None)
                     if t3 is not None:
-                        chi3, obs3, _ = real(t3)
-                        calibration.append({"theta": round(t3, 5), "chi2": round(chi3, 3)
-                                            if math.isfinite(chi3) else None,
-                                            "source": "simulator (bracket)"})
-                        if chi3 < best[0]:
-                            best = (chi3, t3, obs3)
+                        further.append(recorded(t3, "simulator (bracket)"))
+                    best = min([best] + further, key=lambda b: b[0])
                 calibration.append({"points": [(round(a, 5), round(b, 3)) for a, b in pts]})
             _, theta, obs = best
             after_twin = {k: _mean_observed(v) for k, v in obs.items()}
