@@ -155,7 +155,7 @@ def config_hash(cfg: Mapping) -> str:
 
 
 # The config sections the simulator never reads (`resolve` takes none of them into the typed
-# parameters; tests/test_config.py holds it to that): the workflow's design, the discovery's
+# parameters; tests/test_health_unit.py holds it to that): the workflow's design, the discovery's
 # method and the 2D channel's own runs.
 NOT_SIMULATED = ("workflow", "discovery", "channel")
 
