@@ -88,8 +88,10 @@ def run_command(args) -> int:
         if len(segs) != len(protocol.segments):
             raise ConfigError(f"argument --segments has value {protocol.segments}; allowed: "
                               f"segments 1-{p.geometry.segments}")
-        rows = metrics.twin_metrics(args.run, protocol.segments, protocol.slice_thickness_m)
-        images = observation.observe_run(args.run, protocol)
+        # one pass over the frames for the particles' metrics and the scanner's images
+        twin = metrics.TwinMetrics(args.run, protocol.segments, protocol.slice_thickness_m)
+        images = observation.observe_run(args.run, protocol, tap=twin.add)
+        rows = twin.rows()
         rows += metrics.scanner_metrics(images, protocol.voxel_m, protocol.dynamic_times_s(),
                                         "twin_scanner", conv)
         schedule = schedule_for(p.motility, p.geometry)

@@ -217,41 +217,62 @@ def particle_metrics(position_m: np.ndarray, velocity_m_s: np.ndarray, density: 
             "max_shear_rate_s": float(gamma.max()), "samples": n_in}
 
 
+class TwinMetrics:
+    """The twin's metrics at its output interval (0.25 s), per slice, fed one frame at a time
+    (`add`, in time order): rows at the mid-times of consecutive frames (`rows`). The mean
+    velocity is the exact interval average from positions (`trajectory.slice_mean_velocity`);
+    the other metrics are the mean of the two frames. As a frame consumer it can ride along
+    another pass over the frames (`observation.observe_run`'s `tap`): `dcmdt metrics` reads
+    each frame once for both."""
+
+    def __init__(self, run_dir: str | Path, segments: tuple[int, ...] = (2, 6, 10),
+                 thickness_m: float = 0.008):
+        p = trajectory.run_params(run_dir)
+        g, n = p.geometry, p.numerics
+        self.thickness_m = thickness_m
+        self.spacing_m, self.h_m = n.fluid_spacing_m, n.h_m
+        self.mass_kg = n.fluid_particle_mass_kg(p.fluid.rho0_kg_m3)
+        self.xs = {seg: g.segment_centre_x_m(seg) for seg in segments}
+        self.per_frame: dict[int, list] = {seg: [] for seg in segments}
+        self.times: list[float] = []
+        self.depth: dict[int, list] = {seg: [] for seg in segments}
+        self.count: dict[int, list] = {seg: [] for seg in segments}
+
+    def add(self, f) -> None:
+        self.times.append(f.time_s)
+        for seg, xc in self.xs.items():
+            self.per_frame[seg].append(particle_metrics(f.position_m, f.velocity_m_s,
+                                                        f.density_kg_m3, xc, self.thickness_m,
+                                                        self.spacing_m, self.h_m, self.mass_kg))
+            s, c = trajectory.slice_depth_and_count(f.position_m, xc, self.thickness_m)
+            self.depth[seg].append(s)
+            self.count[seg].append(c)
+
+    def rows(self) -> list[dict]:
+        t = np.asarray(self.times)
+        rows = []
+        for seg in self.xs:
+            u = trajectory.interval_mean_velocity(t, np.asarray(self.depth[seg]),
+                                                  np.asarray(self.count[seg], dtype=float))
+            fr = self.per_frame[seg]
+            for k in range(len(t) - 1):
+                a, b = fr[k], fr[k + 1]
+                row = {"source": "twin", "time_s": round(0.5 * (t[k] + t[k + 1]), 6),
+                       "segment": seg, "mean_velocity_cm_s": 100.0 * float(u[k])}
+                for key in COLUMNS[4:]:
+                    if key in a and key in b:
+                        row[key] = 0.5 * (a[key] + b[key])
+                rows.append(row)
+        return rows
+
+
 def twin_metrics(run_dir: str | Path, segments: tuple[int, ...] = (2, 6, 10),
                  thickness_m: float = 0.008) -> list[dict]:
-    """The twin's metrics at its output interval (0.25 s), per slice: rows at the mid-times of
-    consecutive frames. The mean velocity is the exact interval average from positions
-    (`trajectory.slice_mean_velocity`); the other metrics are the mean of the two frames."""
-    p = trajectory.run_params(run_dir)
-    g, n = p.geometry, p.numerics
-    xs = {seg: g.segment_centre_x_m(seg) for seg in segments}
-    per_frame: dict[int, list] = {seg: [] for seg in segments}
-    times, depth, count = [], {seg: [] for seg in segments}, {seg: [] for seg in segments}
+    """`TwinMetrics` over every frame of a complete run."""
+    acc = TwinMetrics(run_dir, segments, thickness_m)
     for f in trajectory.frames(run_dir):
-        times.append(f.time_s)
-        for seg, xc in xs.items():
-            per_frame[seg].append(particle_metrics(f.position_m, f.velocity_m_s,
-                                                   f.density_kg_m3, xc, thickness_m,
-                                                   n.fluid_spacing_m, n.h_m,
-                                                   n.fluid_particle_mass_kg(p.fluid.rho0_kg_m3)))
-            s, c = trajectory.slice_depth_and_count(f.position_m, xc, thickness_m)
-            depth[seg].append(s)
-            count[seg].append(c)
-    t = np.asarray(times)
-    rows = []
-    for seg in segments:
-        u = trajectory.interval_mean_velocity(t, np.asarray(depth[seg]),
-                                              np.asarray(count[seg], dtype=float))
-        fr = per_frame[seg]
-        for k in range(len(t) - 1):
-            a, b = fr[k], fr[k + 1]
-            row = {"source": "twin", "time_s": round(0.5 * (t[k] + t[k + 1]), 6),
-                   "segment": seg, "mean_velocity_cm_s": 100.0 * float(u[k])}
-            for key in COLUMNS[4:]:
-                if key in a and key in b:
-                    row[key] = 0.5 * (a[key] + b[key])
-            rows.append(row)
-    return rows
+        acc.add(f)
+    return acc.rows()
 
 
 def scanner_metrics(images: dict[int, dict], voxel_m: float, times_s, source: str,

@@ -322,6 +322,12 @@ def observe_frames(frames: Iterable, protocol: Protocol, slice_x_m: dict[int, fl
     return out
 
 
+def _tapped(frames: Iterable, tap) -> Iterator:
+    for f in frames:
+        tap(f)
+        yield f
+
+
 def without_noise(protocol: Protocol) -> Protocol:
     """The same scanner, noise and background off: the twin degraded to scanner resolution."""
     return replace(protocol, noise=False, background_offset_cm_s=0.0,
@@ -359,15 +365,20 @@ def analytic_frames(field_fn, inside_fn, protocol: Protocol, x_centre_m: float, 
 
 # --- A run through the scanner, written as a measured data set ------------------------------
 
-def observe_run(run_dir, protocol: Protocol) -> dict[int, dict[str, np.ndarray]]:
-    """Images of every protocol slice of a complete run (frames streamed, one in memory)."""
+def observe_run(run_dir, protocol: Protocol, tap=None) -> dict[int, dict[str, np.ndarray]]:
+    """Images of every protocol slice of a complete run (frames streamed, one in memory).
+    `tap`: called with every frame on the way (another consumer of the same pass, e.g.
+    `metrics.TwinMetrics.add`), so that the frames are read once for both."""
     from . import trajectory
     p = trajectory.run_params(run_dir)
     xs = {seg: p.geometry.segment_centre_x_m(seg) for seg in protocol.segments}
     # a particle's volume at rho0 is its SPH mass over rho0: spacing^3 for Lucy's scheme,
     # that times the lattice-consistent mass factor for another kernel (config.NumericsParams)
     side = p.numerics.fluid_spacing_m * p.numerics.fluid_mass_factor ** (1 / 3)
-    return observe_frames(trajectory.frames(run_dir), protocol, xs, side,
+    frames = trajectory.frames(run_dir)
+    if tap is not None:
+        frames = _tapped(frames, tap)
+    return observe_frames(frames, protocol, xs, side,
                           p.run.output_interval_s, available_s=p.run.duration_s,
                           kernel_h_m=p.numerics.h_m)
 

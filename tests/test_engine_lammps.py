@@ -125,6 +125,25 @@ def test_contraction_tracks_schedule_fast(fast_run):
     assert occ2[np.argmin(abs(t2 - ev2["relaxed_s"]))] == pytest.approx(-0.20, abs=0.05)
 
 
+
+def test_metrics_of_a_run_read_its_frames_once_and_equal_two_separate_passes(fast_run, tmp_path):
+    """`dcmdt metrics --run` reads each frame once for the particles' metrics and the
+    scanner's images (observe_run's tap): its table must equal the two computed by separate
+    passes over the frames, to the digit it writes."""
+    from dcmdt import metrics, observation
+    from dcmdt.cli import main
+    out, meta = fast_run
+    assert main(["metrics", "--run", str(out), "--out", str(tmp_path)]) == 0
+    table = pd.read_csv(tmp_path / "metrics.csv")
+    protocol = observation.without_noise(observation.Protocol(seed=int(meta["seed"])))
+    twin = metrics.twin_metrics(out, protocol.segments, protocol.slice_thickness_m)
+    scanner = metrics.scanner_metrics(observation.observe_run(out, protocol), protocol.voxel_m,
+                                      protocol.dynamic_times_s(), "twin_scanner")
+    expected = pd.DataFrame(twin + scanner, columns=metrics.COLUMNS)
+    expected.to_csv(tmp_path / "expected.csv", index=False, float_format="%.6g")
+    assert len(table) == len(twin) + len(scanner) > 0
+    assert (tmp_path / "metrics.csv").read_text() == (tmp_path / "expected.csv").read_text()
+
 def _kill_after_checkpoint(out, args: list[str], after_step: int) -> None:
     """Start `dcmdt simulate` on `out`, kill it (as hard as a power cut) once it has written
     a checkpoint beyond `after_step`; the run must be left incomplete and unreadable."""
