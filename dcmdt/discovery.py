@@ -17,7 +17,8 @@ Method (docs/discovery.md):
 4. Selection on the calibration dynamics (even-numbered): the residual against the mean of the
    replicates no probe shares a seed with, standardised, projected on each signature
    (1 parameter), chi^2 and BIC against the no-effect model, the evidence scaled by the
-   residual's dispersion after the best fit; the winner must lower BIC by
+   dispersion of the residual after all resolved signatures fitted at once; the winner must
+   lower BIC by
    `bic_threshold`, else the verdict is "none". Candidates within `confound_chi2` of the
    winner are reported as not told apart.
 5. Calibration with the real simulator: a run at the linear estimate, then (if needed) a run at
@@ -479,11 +480,16 @@ def select(r: np.ndarray, signatures: dict[str, np.ndarray], bounds: dict[str, t
     A simulated signature is the difference of two chaotic runs: where it is no larger than
     the twin's own run-to-run difference (signal-to-noise `signature_snr` below `snr_min`) it
     fits noise as well as any effect, so the candidate is reported as unresolved and never
-    named. The evidence is scaled by the residual's own dispersion after the best fit,
-    phi = max(1, chi2_best / (n - 1)) (quasi-likelihood, as an F test estimates the variance
-    from the residual): sigma from a few runs and residuals correlated over neighbouring
-    dynamics leave the null chi2 / n at 0.7-2.4 (measured), which a known-variance test would
-    read as evidence."""
+    named. The evidence is scaled by the residual's own dispersion (quasi-likelihood, as an F
+    test estimates the variance from the residual): sigma from a few runs and residuals
+    correlated over neighbouring dynamics leave the null chi2 / n at 0.7-2.4 (measured), which
+    a known-variance test would read as evidence. The dispersion is that of the largest model,
+    every resolved signature fitted at once, phi = max(1, chi2_all / (n - p)) with p their
+    rank (the error variance of Mallows' Cp): after the best single fit, a second effect in
+    the data counts as noise and divides every candidate's evidence (the workflow's synthetic
+    DCM, three effects at once: timing's delta BIC 12.2 at phi 1.60 after the best fit, 13.6
+    at 1.47 from all; docs/discovery.md). `dispersion_best_fit`, chi2_best / (n - 1), is
+    reported beside it."""
     from scipy.stats import chi2 as chi2_dist
     n = r.size
     chi0 = float(r @ r)
@@ -506,7 +512,15 @@ def select(r: np.ndarray, signatures: dict[str, np.ndarray], bounds: dict[str, t
                         if math.isfinite(snr.get(name, math.inf)) else None,
                         "resolved": snr.get(name, math.inf) >= snr_min}
     first = lambda k: (not scores[k]["resolved"], scores[k]["chi2"])
-    phi = max(1.0, scores[min(scores, key=first)]["chi2"] / max(n - 1, 1)) if scores else 1.0
+    phi_best = max(1.0, scores[min(scores, key=first)]["chi2"] / max(n - 1, 1)) if scores else 1.0
+    resolved = [k for k in scores if scores[k]["resolved"]]
+    if resolved:
+        sig = np.column_stack([signatures[k] for k in resolved])
+        coef, _, rank, _ = np.linalg.lstsq(sig, r, rcond=None)
+        res = r - sig @ coef
+        phi = max(1.0, float(res @ res) / max(n - rank, 1))
+    else:
+        phi = phi_best
     for sc in scores.values():
         d = sc["delta_chi2"] / phi
         sc["delta_bic"] = round(d - math.log(n), 3)
@@ -531,6 +545,7 @@ def select(r: np.ndarray, signatures: dict[str, np.ndarray], bounds: dict[str, t
             if na > 0 and nb > 0:
                 cos[f"{a}|{b}"] = round(float(signatures[a] @ signatures[b] / (na * nb)), 3)
     return {"n_observations": n, "chi2_no_effect": round(chi0, 3), "dispersion": round(phi, 4),
+            "dispersion_best_fit": round(phi_best, 4),
             "scores": scores,
             "ranking": ranked, "effect": best if named else "none", "confounded_with": confounded,
             "signature_cosine": cos}
@@ -1093,6 +1108,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         "scores": sel["scores"], "ranking": sel["ranking"],
         "chi2_no_effect_calibration": sel["chi2_no_effect"],
         "dispersion_calibration": sel["dispersion"],
+        "dispersion_best_fit_calibration": sel["dispersion_best_fit"],
         "n_observations_calibration": sel["n_observations"],
         "confounded_with": sel["confounded_with"], "warning": warning,
         "signature_cosine": sel["signature_cosine"], "mirrored_signatures": mirrored,

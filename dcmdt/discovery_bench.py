@@ -76,8 +76,10 @@ def calibration_checks(row: dict) -> dict | None:
     floor reached (the TSS a perfect model scores is the floor: at the test profile every
     occlusion, rheology and null case lies at it); the held-out chi2 of all observables in the
     same way: its excess over its own noise level, the chi2 a right model scores, n_held_out x
-    the dispersion phi the selection measured after its best fit (chi2 / (n - 1) on the
-    calibration dynamics, at least 1), at least halved or that level reached; and, reported
+    the dispersion the selection measured after its best single fit (chi2 / (n - 1) on the
+    calibration dynamics, at least 1; not the selection's phi of all signatures at once, whose
+    further fits absorb part of a one-effect model's misfit), at least halved or that level
+    reached; and, reported
     beside them, the TSS and the chi2 themselves at least halved (the issue's literal
     criterion, which the noise makes unreachable where the gap lies inside the twin's own
     noise: the quick rheology n 0.3 case's chi2 before, 70, lies within the null cases'
@@ -163,7 +165,9 @@ def table(items: list[tuple[str, dict, dict]]) -> dict:
                      "chi2_before_held_out": v.get("chi2_before_held_out"),
                      "chi2_after_held_out": v.get("chi2_after_held_out"),
                      "n_held_out": v.get("n_held_out"),
-                     "dispersion": v.get("dispersion_calibration"),
+                     # the one-effect model's own: what a right model of one effect leaves
+                     "dispersion": v.get("dispersion_best_fit_calibration",
+                                         v.get("dispersion_calibration")),
                      "simulator_runs": v["simulator_runs"]["total"],
                      "run_this_call": v["simulator_runs"]["run_this_call"],
                      "wall_seconds": v["wall_seconds"]})

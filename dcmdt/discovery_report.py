@@ -167,8 +167,10 @@ def write_page(path: Path, verdict: dict, states, after: dict, before: dict) -> 
         "offset analytically) fitted to the residual against the independent replicates on the "
         "calibration dynamics (even-numbered): χ², BIC decrease, likelihood-ratio p, the "
         "signature's signal-to-noise. The evidence is scaled by the residual's dispersion "
-        f"after the best fit, φ = {verdict.get('dispersion_calibration', 1.0):.3g} "
-        "(χ²/(n − 1), at least 1).</p>",
+        "after every resolved signature fitted at once, "
+        f"φ = {verdict.get('dispersion_calibration', 1.0):.3g} (χ²/(n − p), p signatures, at "
+        "least 1; after the best single fit alone "
+        f"{verdict.get('dispersion_best_fit_calibration') or float('nan'):.3g}).</p>",
         _mirrored_note(verdict.get("mirrored_signatures") or {}),
         _scores_figure(verdict), _table(scores),
         "<h2>3. Calibration with the simulator</h2>",

@@ -70,6 +70,37 @@ def test_select_answers_none_on_overdispersed_noise():
     assert np.median(phis) == pytest.approx(3.96, rel=0.06)
 
 
+def test_a_second_effect_in_the_data_does_not_divide_the_first_ones_evidence():
+    """Two effects in the residual at once (the workflow's synthetic DCM holds three), a
+    quick-like selection: 45 observations, seven candidates. After the best single fit the
+    other effect's share (chi2 ~20 here) counts as noise, and the dispersion taken from it
+    (~1.45) divides the first effect's evidence: its median delta BIC falls to ~0.7 x what it
+    reads without the second effect (measured 0.69 over 200 seeds). The dispersion of all
+    resolved signatures fitted at once (chi2 / (n - p)) holds the noise alone: the median may
+    fall by 15 % at most (measured 0.90: the cross terms of the two fits and the n - p
+    degrees of freedom). On noise alone, also overdispersed x 2, nothing is named."""
+    n, names = 45, list("abcdefg")
+    bounds = {k: BOUNDS for k in names}
+    with_b, without_b, best_fit_with_b = [], [], []
+    named_on_noise = 0
+    for seed in range(200):
+        rng = np.random.default_rng(seed)
+        sig = {k: rng.normal(size=n) for k in names}
+        e = rng.normal(size=n)
+        sel = discovery.select(0.745 * sig["a"] + 0.667 * sig["b"] + e, sig, bounds, 10, 4)
+        with_b.append(sel["scores"]["a"]["delta_bic"])
+        best_fit_with_b.append(sel["scores"]["a"]["delta_chi2"] / sel["dispersion_best_fit"]
+                               - math.log(n))
+        without_b.append(discovery.select(0.745 * sig["a"] + e, sig, bounds, 10, 4)
+                         ["scores"]["a"]["delta_bic"])
+        named_on_noise += sum(discovery.select(f * e, sig, bounds, 10, 4)["effect"] != "none"
+                              for f in (1.0, 2.0))
+    ratio = np.median(with_b) / np.median(without_b)
+    assert 0.85 <= ratio <= 1.1
+    assert np.median(best_fit_with_b) / np.median(without_b) < 0.75   # what it prevents
+    assert named_on_noise == 0
+
+
 def test_select_warns_when_two_candidates_cannot_be_told_apart():
     rng = np.random.default_rng(3)
     sig = _signatures(rng)
