@@ -1058,6 +1058,15 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                 calibration.append({"points": [(round(a, 5), round(b, 3)) for a, b in pts]})
             _, theta, obs = best
             after_twin = {k: _mean_observed(v) for k, v in obs.items()}
+    further = (_further_effect(effect, signatures, after_twin, sigma_k, states, cal,
+                               select_args=(bounds, dc["bic_threshold"], dc["confound_chi2"],
+                                            snr, dc["signature_snr_min"], deattenuate))
+               if effect != "none" and calibrate and not cands[effect].scanner
+               and not stiffened else None)
+    if further and further["effect"] != "none":
+        log(f"dcmdt discover: after {effect}'s calibration the residual still names "
+            f"{further['effect']} (delta BIC {further['scores'][further['effect']]['delta_bic']:.1f}"
+            f"): a further missing effect, not calibrated")
     # verification on held-out dynamics
     per_segment = []
     tss_before, tss_after, tss_floor = {}, {}, {}
@@ -1114,6 +1123,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         "signature_cosine": sel["signature_cosine"], "mirrored_signatures": mirrored,
         "library": list(cands),
         "calibration": calibration, "calibration_numerics": stiffened,
+        "further_effect": further,
         "calibrated": effect != "none" and (cands[effect].scanner or calibrate),
         "effect_signal_to_noise": round(effect_snr, 3) if effect_snr is not None else None,
         "calibration_seeds": seeds_k,
@@ -1151,6 +1161,32 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
     from .discovery_report import write_page
     write_page(out / "discovery.html", verdict, states, after_twin, before_twin)
     return verdict
+
+
+def _further_effect(effect: str, signatures: dict, after_twin: dict, sigma_k: dict,
+                    states: list, cal, select_args: tuple) -> dict:
+    """The selection again, on the residual left by the calibrated twin (calibration dynamics,
+    standardised by sigma of the measurement minus that twin, the signatures restandardised
+    by the same sigma): does the data hold a further effect? The named effect stays in the
+    library, so that what its calibration left along its own signature is not read as
+    another's. Linear about the baseline (no run at the calibrated point per candidate), and
+    reported, not calibrated: the method calibrates one effect per verdict (docs/discovery.md,
+    step 7). Not for the scanner offset, whose calibrated twin is the baseline run that every
+    signature is a difference from (their noise would correlate), nor at stiffened numerics,
+    whose residual holds the numerics' change besides."""
+    r = np.nan_to_num(np.concatenate([_stack(
+        {k: (st.meas.values[k] - after_twin[st.name].values[k]) / sigma_k[st.name][k]
+         for k in OBSERVABLES}, cal(st)) for st in states]))
+    ratio = np.nan_to_num(np.concatenate([_stack(
+        {k: st.sigma_r[k] / sigma_k[st.name][k] for k in OBSERVABLES}, cal(st))
+        for st in states]))
+    again = select(r, {k: s * ratio for k, s in signatures.items()}, *select_args)
+    keep = ("delta_bic", "bic_threshold", "theta_linear", "chi2", "resolved")
+    return {"effect": again["effect"] if again["effect"] != effect else "none",
+            "chi2_no_effect": again["chi2_no_effect"], "n_observations": again["n_observations"],
+            "dispersion": again["dispersion"], "ranking": again["ranking"],
+            "scores": {k: {f: again["scores"][k][f] for f in keep} for k in again["ranking"]},
+            "confounded_with": again["confounded_with"]}
 
 
 def _offset(obs: Observed, c: float) -> Observed:

@@ -156,6 +156,8 @@ def table(items: list[tuple[str, dict, dict]]) -> dict:
                                else v["effect"] == "none"),
                      "warning": v["warning"], "error": v.get("error"),
                      "calibrated": v["calibrated"],
+                     # the selection again against the calibrated twin (None: not made)
+                     "further_effect": (v.get("further_effect") or {}).get("effect"),
                      "calibration_seeds": v.get("calibration_seeds"),
                      "tss_before": before, "tss_after": after,
                      "tss_reduction": round(1 - after / before, 4) if before > 0 else None,
@@ -206,10 +208,12 @@ def write_table_page(path: Path, result: dict, title: str, note: str = "",
                    for t in labels)
     keys = ("true_effect", "true_theta", "named", "theta", "calibration_seeds", "tss_before",
             "tss_after", "tss_reduction", "tss_noise_floor", "tss_excess_reduction",
-            "chi2_before_held_out", "chi2_after_held_out", "simulator_runs", "wall_seconds")
+            "chi2_before_held_out", "chi2_after_held_out", "further_effect", "simulator_runs",
+            "wall_seconds")
     heads = ("case", "true", "true θ", "named", "θ", "seeds per point", "TSS before",
              "TSS after", "reduction", "TSS noise floor", "excess over the floor closed",
-             "χ² held out before", "χ² after", "runs", "wall s", "calibration met")
+             "χ² held out before", "χ² after", "further effect after the calibration", "runs",
+             "wall s", "calibration met")
     link = lambda name: (f"<a href='{html.escape(links[name])}'>{html.escape(name)}</a>"
                          if links and name in links else html.escape(name))
     cases = "".join("<tr><td>" + link(r["case"]) + "</td>"

@@ -109,6 +109,29 @@ def _mirrored_note(mirrored: dict) -> str:
             "the re-scored values.</p>")
 
 
+def _further_note(further: dict | None, effect: str) -> str:
+    """The selection again on the residual the calibrated twin leaves: a further effect?"""
+    if not further:
+        return ""
+    sc, top = further["scores"], further["ranking"][:3]
+    rows = "; ".join(f"{html.escape(k)} ΔBIC {sc[k]['delta_bic']:.3g} (threshold "
+                     f"{sc[k]['bic_threshold']:.3g})" for k in top)
+    if further["effect"] != "none":
+        head = (f"<p><b>The residual names a further effect: {html.escape(further['effect'])}"
+                "</b>, which this verdict does not calibrate (one effect per verdict): the twin "
+                f"with {html.escape(effect)} still misses it.")
+    elif top and top[0] == effect:
+        head = (f"<p>Nothing further: what is left lies along {html.escape(effect)}'s own "
+                "signature (its calibration's remainder), not another candidate's.")
+    else:
+        head = "<p>Nothing further passes its threshold."
+    return (head + " The selection again on the calibration dynamics, against the calibrated "
+            f"twin (its χ² {further['chi2_no_effect']:.4g} over {further['n_observations']} "
+            f"observations; φ {further['dispersion']:.3g}), the signatures as measured about "
+            "the baseline: "
+            f"{rows}.</p>")
+
+
 def _numerics_note(stiffened: dict | None) -> str:
     """What the calibration's stiffer numerics were and why (none: the twin's own)."""
     if not stiffened:
@@ -183,6 +206,8 @@ def write_page(path: Path, verdict: dict, states, after: dict, before: dict) -> 
          "“before” and “after” below are such means, at the same seeds.</p>")
         if verdict.get("calibration_seeds", 1) > 1 else "",
         _table(seg), _curves_figure(states, after, before),
+        "<h2>5. Anything further?</h2>" if verdict.get("further_effect") else "",
+        _further_note(verdict.get("further_effect"), verdict["effect"]),
         "<h2>Method and provenance</h2>",
         f"<pre>{html.escape(str(verdict['method']))}\ncode {html.escape(str(verdict.get('code_version')))}"
         "</pre></body></html>"]

@@ -96,6 +96,9 @@ def test_calibration_meets_its_tolerance_and_closes_the_gap(scored, case):
     timing 0.5 s -> 0.525, chi2 707 -> 49, TSS 0.785 -> 0.027 against the floor 0.071)."""
     c = scored[case]["calibration_checks"]
     assert c["met"] and c["chi2_halved"], scored[case]
+    # one effect in the data: the calibrated twin's residual names nothing further (the
+    # whole library at test: none in all eight calibrated cases, docs/discovery.md)
+    assert scored[case]["further_effect"] == "none", scored[case]
 
 
 def test_twin_observations_are_cached_exactly(scored, discovery_dir, tmp_path):
