@@ -619,3 +619,49 @@ def test_every_discovery_run_is_made_on_one_rank_and_other_ranks_are_refused(tmp
         (old / "run.json").write_text(json.dumps({"status": status, "ranks": 2}))
         with pytest.raises(ConfigError, match=f"probe_{status}.*made on 2 MPI ranks.*remove"):
             sim.run({old.name: (["tilt_deg=5"], 13)})
+
+
+def test_the_calibrated_twins_residual_names_a_further_effect_only_where_one_is():
+    """`_further_effect` on a Gaussian model of one condition (3 slices x 16 dynamics, the
+    8 even ones for calibration: 72 observations): the data hold effect a (calibrated: the
+    twin after it carries it) and maybe b; the selection again on what the calibrated twin
+    leaves names b where b is there (its chi2 ~58 against the threshold 10 + ln 72) and
+    nothing where it is not, over 20 seeds each. The sigma of measurement minus the
+    calibrated twin (here 2 x that of the selection's residual) is what the residual and the
+    signatures are standardised by: a signature measured against sigma_r must be rescaled,
+    or b's theta reads half its size (0.9 instead of 1.8: 3.8 SE)."""
+    from types import SimpleNamespace
+    shape, cal = (3, 16), _split_cal()
+    n = int(cal.sum()) * 3 * len(discovery.OBSERVABLES)
+    names = ("a", "b", "c")
+    found = {True: 0, False: 0}
+    for with_b in (True, False):
+        for seed in range(20):
+            rng = np.random.default_rng(seed)
+            sig_r = {k: np.full(shape, 1.0) for k in discovery.OBSERVABLES}
+            sig_k = {k: np.full(shape, 2.0) for k in discovery.OBSERVABLES}
+            # signature fields per unit theta (physical units), and their vectors standardised
+            # by sigma_r on the calibration dynamics, as discover() holds them
+            field = {c: {k: rng.normal(size=shape) for k in discovery.OBSERVABLES} for c in names}
+            vec = {c: discovery._stack({k: field[c][k] / sig_r[k] for k in field[c]}, cal)
+                   for c in names}
+            twin = {k: rng.normal(size=shape) for k in discovery.OBSERVABLES}
+            theta_b = 0.9 * 2.0 if with_b else 0.0
+            meas = {k: twin[k] + 2.0 * field["a"][k] + theta_b * field["b"][k]
+                    + 2.0 * rng.normal(size=shape) for k in discovery.OBSERVABLES}
+            after = {k: twin[k] + 2.0 * field["a"][k] for k in discovery.OBSERVABLES}
+            st = SimpleNamespace(name="c1", meas=SimpleNamespace(values=meas), sigma_r=sig_r)
+            out = discovery._further_effect(
+                "a", vec, {"c1": SimpleNamespace(values=after)}, {"c1": sig_k}, [st],
+                lambda s: cal, select_args=({c: BOUNDS for c in names}, 10.0, 4.0))
+            assert out["n_observations"] == n
+            found[with_b] += out["effect"] == "b"
+            assert out["effect"] in ("b", "none")
+            if with_b:
+                # theta in the units of the signature field, within 3 SE (2 / sqrt(72) = 0.24)
+                assert abs(out["scores"]["b"]["theta_linear"] - theta_b) < 3 * 2.0 / math.sqrt(n)
+    assert found[True] == 20 and found[False] == 0
+
+
+def _split_cal() -> np.ndarray:
+    return discovery._split(16)[0]
