@@ -399,6 +399,14 @@ def _refuse_other_ranks(out: Path) -> None:
                           "that run directory, or give another --runs directory")
 
 
+def _residual_vector(states: list, mask_of, twin_of, sigma_of) -> np.ndarray:
+    """Standardised residual of every condition stacked (measurement - twin values, over
+    sigma_of), on the dynamics mask_of selects."""
+    return np.concatenate([
+        _stack({k: (st.meas.values[k] - twin_of(st)[k]) / sigma_of(st)[k]
+                for k in OBSERVABLES}, mask_of(st)) for st in states])
+
+
 def _split(n_dyn: int) -> tuple[np.ndarray, np.ndarray]:
     idx = np.arange(n_dyn)
     return idx % 2 == 0, idx % 2 == 1            # calibration, held-out
@@ -774,11 +782,8 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         states.append(ConditionState(ds, name, sim, protocol, meas, base, reps, pair_seeds,
                                      run_var, sigma, sigma_r, sig_runs, noise_args))
 
-    def vectors(mask_of, twin_of, sigma_of=lambda st: st.sigma):
-        """Standardised residual of every condition stacked (measurement - twin values)."""
-        return np.concatenate([
-            _stack({k: (st.meas.values[k] - twin_of(st)[k]) / sigma_of(st)[k]
-                    for k in OBSERVABLES}, mask_of(st)) for st in states])
+    vectors = lambda mask_of, twin_of, sigma_of=lambda st: st.sigma: _residual_vector(
+        states, mask_of, twin_of, sigma_of)
 
     cal = lambda st: _split(st.meas.values[OBSERVABLES[0]].shape[1])[0]
     held = lambda st: _split(st.meas.values[OBSERVABLES[0]].shape[1])[1]
@@ -1046,15 +1051,15 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                     # another run (measured at the quick profile: the parabola at -0.24991 beside
                     # the probe -0.25, the same seeds: chi2 86 against 57)
                     tol = 0.05 * max(abs(theta), abs(probe))
-                    further = []                # (chi2, theta, runs) of the points after
+                    extra = []                  # (chi2, theta, runs) of the points after
                     if t2 is not None and abs(t2 - theta) > tol and abs(t2 - probe) > tol:
-                        further.append(recorded(t2, "simulator (parabola)"))
-                        ran.append((t2, further[-1][0]))
+                        extra.append(recorded(t2, "simulator (parabola)"))
+                        ran.append((t2, extra[-1][0]))
                     t3 = (_bracket_point(ran, c.bounds) if dc["calibration_runs"] >= 3
                           else None)
                     if t3 is not None:
-                        further.append(recorded(t3, "simulator (bracket)"))
-                    best = min([best] + further, key=lambda b: b[0])
+                        extra.append(recorded(t3, "simulator (bracket)"))
+                    best = min([best] + extra, key=lambda b: b[0])
                 calibration.append({"points": [(round(a, 5), round(b, 3)) for a, b in pts]})
             _, theta, obs = best
             after_twin = {k: _mean_observed(v) for k, v in obs.items()}
@@ -1174,9 +1179,8 @@ def _further_effect(effect: str, signatures: dict, after_twin: dict, sigma_k: di
     step 7). Not for the scanner offset, whose calibrated twin is the baseline run that every
     signature is a difference from (their noise would correlate), nor at stiffened numerics,
     whose residual holds the numerics' change besides."""
-    r = np.nan_to_num(np.concatenate([_stack(
-        {k: (st.meas.values[k] - after_twin[st.name].values[k]) / sigma_k[st.name][k]
-         for k in OBSERVABLES}, cal(st)) for st in states]))
+    r = np.nan_to_num(_residual_vector(states, cal, lambda st: after_twin[st.name].values,
+                                       lambda st: sigma_k[st.name]))
     ratio = np.nan_to_num(np.concatenate([_stack(
         {k: st.sigma_r[k] / sigma_k[st.name][k] for k in OBSERVABLES}, cal(st))
         for st in states]))
