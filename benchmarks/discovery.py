@@ -4,6 +4,7 @@ parameter errors, TSS before/after, simulator runs and wall time (issue 6).
     python benchmarks/discovery.py --profile test         # data_synthetic/discovery_test/*
     python benchmarks/discovery.py --profile quick        # data_synthetic/discovery_quick/*
     python benchmarks/discovery.py --profile quick --name-only timing_1.0 tilt_10 ...
+    python benchmarks/discovery.py --profile quick --stated-truth ...   # + the truth's own TSS
 
 The data sets: data_synthetic/make_discovery_cases.py (four effects at two magnitudes, three
 null seeds). Every effect is calibrated unless `--name-only` lists it; `calibrations` counts
@@ -37,6 +38,9 @@ def main() -> None:
                     help="cases named without calibration runs (`dcmdt discover --name-only`)")
     ap.add_argument("--candidates", default=None, metavar="NAME,NAME",
                     help="only these candidates (`dcmdt discover --candidates`; default all)")
+    ap.add_argument("--stated-truth", action="store_true",
+                    help="also score each calibrated case's truth at the calibration's seeds "
+                         "(its runs cost as many as one calibration point)")
     args = ap.parse_args()
     cases = args.cases or sorted((ROOT / "data_synthetic" / f"discovery_{args.profile}").iterdir())
     out = args.out or ROOT / "results" / args.profile / "discovery_bench"
@@ -48,7 +52,8 @@ def main() -> None:
     library = tuple(args.candidates.split(",")) if args.candidates else None
     result = score(cases, args.profile, out, out / "runs",
                    log=lambda m: print(m, file=sys.stderr, flush=True),
-                   name_only=frozenset(args.name_only), library=library)
+                   name_only=frozenset(args.name_only), library=library,
+                   stated_truth=args.stated_truth)
     result.update(benchmark="discovery", profile=args.profile, name_only=sorted(args.name_only),
                   library=list(library) if library else "all",
                   wall_seconds=round(time.time() - t0, 1))

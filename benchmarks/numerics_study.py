@@ -13,6 +13,7 @@ of the numerics can be told from the run-to-run spread of the peaks.
         --variant c0x2:numerics.consistent.c0_m_s=10 --variant dt_half:numerics.consistent.cfl=0.15 \
         --seeds 1,2,3 --duration 24
     python benchmarks/numerics_study.py ... --set KEY=VALUE    # every case with that key
+    python benchmarks/numerics_study.py --profile paper ...    # the paper's resolution
 """
 from __future__ import annotations
 
@@ -36,6 +37,8 @@ from dcmdt.trajectory import run_params  # noqa: E402
 
 def main() -> None:
     ap = argparse.ArgumentParser()
+    ap.add_argument("--profile", default="quick", choices=("test", "quick", "paper"),
+                    help="resolution profile of every case (default quick)")
     ap.add_argument("--speed", default="fast")
     ap.add_argument("--fluid", default="LOVIS")
     ap.add_argument("--c0", default="0.1,0.3,1,3")
@@ -55,7 +58,7 @@ def main() -> None:
     for v in [None, *args.variant]:    # a bad key stops here, before any run
         extra = v.partition(":")[2].split(";") if v else []
         try:
-            resolve(load_config("quick", with_sets({}, [*args.set, *extra])))
+            resolve(load_config(args.profile, with_sets({}, [*args.set, *extra])))
         except ConfigError as exc:
             ap.error(str(exc))
     cases = [("paper", float(c), []) for c in args.c0.split(",") if c] + [("consistent", None, [])]
@@ -68,7 +71,8 @@ def main() -> None:
         base = Path(args.keep) if args.keep else Path(tmp)
         for (numerics, c0, sets), seed in [(c, s) for c in cases for s in seeds]:
             out = base / f"{numerics.replace(':', '_')}_{c0}_seed{seed}"
-            cmd = [sys.executable, "-m", "dcmdt.cli", "simulate", "--quiet", "--profile", "quick",
+            cmd = [sys.executable, "-m", "dcmdt.cli", "simulate", "--quiet",
+                   "--profile", args.profile,
                    "--numerics", numerics.split(":")[0], "--speed", args.speed,
                    "--fluid", args.fluid, "--ranks", str(args.ranks), "--out", str(out)]
             if c0 is not None:
@@ -96,7 +100,7 @@ def main() -> None:
             results.append(row)
             print(json.dumps(row), file=sys.stderr, flush=True)
     print(json.dumps({"benchmark": "numerics_study", "speed": args.speed, "fluid": args.fluid,
-                      "fill": 0.6, "profile": "quick", "cases": results,
+                      "fill": 0.6, "profile": args.profile, "cases": results,
                       "summary": summarise(results)}, indent=2))
 
 

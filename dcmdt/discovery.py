@@ -724,7 +724,8 @@ def _condition_name(c: dict) -> str:
 
 def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
              quiet: bool = True, log=print, runs: Path | None = None,
-             calibrate: bool = True, library: Sequence[str] | None = None) -> dict:
+             calibrate: bool = True, library: Sequence[str] | None = None,
+             reference: dict[str, float] | None = None) -> dict:
     """`dcmdt discover`: the verdict (written to OUT/verdict.json with OUT/discovery.html).
     Simulations go to `runs` (default OUT/runs), one directory per condition; complete runs
     there are reused, so discoveries of several data sets of one condition share the baseline,
@@ -732,7 +733,9 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
     its linear estimate from the signature and no calibration run is made: the verdict then
     rests on the shared runs per condition alone, and its "after" is the baseline. `library`
     (`--candidates`) restricts the candidates to those named (default: the config's eight); a
-    name outside the config's library is an error before any simulation."""
+    name outside the config's library is an error before any simulation. `reference`
+    ({candidate: theta}, one item): a stated model scored beside the calibrated twin on the
+    held-out dynamics (`stated_model` in the verdict, `_stated_model`); None: none."""
     t0 = time.time()
     out = Path(out)
     runs_root = Path(runs) if runs is not None else out / "runs"
@@ -740,6 +743,16 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
     cfg = load_config(profile)
     dc = cfg["discovery"]
     cands = {c.name: c for c in candidates(cfg, library)}
+    if reference is not None:
+        known = {c.name: c for c in candidates(cfg)}
+        if len(reference) != 1 or not set(reference) <= set(known):
+            raise ConfigError(f"stated model {reference!r}: allowed one candidate of "
+                              f"{', '.join(known)} with its theta")
+        (name, th), = reference.items()
+        lo, hi = known[name].bounds
+        if not lo <= float(th) <= hi:
+            raise ConfigError(f"stated model {name}={th!r}: allowed theta within the "
+                              f"candidate's bounds [{lo:g}, {hi:g}]")
     gamma_ref = float(dc["rheology_reference_shear_s"])
     jobs = jobs or min(2, os.cpu_count() or 1)
     states: list[ConditionState] = []
@@ -927,6 +940,24 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                and pairs > 1 and effect_snr < dc["signature_snr_refine"] else 1)
     before_twin = {st.name: _mean_observed(st.pair_bases[:seeds_k]) for st in states}
     sigma_k = {st.name: st.sigma_of_mean(seeds_k) for st in states}
+    stiff: dict = {}                   # numerics override of the calibration's runs (STIFFEN_C0)
+
+    def runs_at(c: Candidate, th: float, numerics: dict) -> dict:
+        """The twin with candidate c at th (condition -> runs, one per calibration seed, at the
+        pair seeds) at the numerics override; raises SimulationUnstable. th is taken to the
+        5 decimals of the runs' names and of the verdict, so that one name is one config (a
+        stated model at a verdict's rounded theta reuses the calibration's runs; before,
+        the runs had theta to 6 significant digits and such a model met a run of another
+        config under its name)."""
+        obs, th = {}, round(float(th), 5)
+        tag = f"calibrate_{c.name}_{th:+.5f}" + (f"_c0_{numerics['c0_m_s']:g}" if numerics
+                                                 else "")
+        for st in states:
+            named = {n: (c.effects(th, st.sim.eta_newtonian, gamma_ref, st.sim.segments), seed)
+                     for n, seed in _at_pair_seeds(tag, st.pair_seeds, 0, seeds_k).items()}
+            dirs = st.sim.run(named, numerics)
+            obs[st.name] = [observe_twin(dirs[n], st.protocol) for n in named]
+        return obs
     if effect != "none":
         c = cands[effect]
         theta = sel["scores"][effect]["theta_linear"]
@@ -938,27 +969,11 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
             calibration.append({"theta": theta, "chi2": sel["scores"][effect]["chi2"],
                                 "source": "linear estimate (named only: no calibration run)"})
         else:
-            stiff: dict = {}           # numerics override of the calibration's runs (STIFFEN_C0)
-            def runs_at(th: float) -> dict:
-                """The point's runs (condition -> runs, one per seed) at the calibration's
-                numerics; raises SimulationUnstable."""
-                obs = {}
-                tag = f"calibrate_{effect}_{th:+.5f}" + (f"_c0_{stiff['c0_m_s']:g}" if stiff
-                                                         else "")
-                for st in states:
-                    named = {n: (c.effects(th, st.sim.eta_newtonian, gamma_ref,
-                                           st.sim.segments), seed)
-                             for n, seed in _at_pair_seeds(tag, st.pair_seeds, 0,
-                                                           seeds_k).items()}
-                    dirs = st.sim.run(named, stiff)
-                    obs[st.name] = [observe_twin(dirs[n], st.protocol) for n in named]
-                return obs
-
             def real(th: float) -> tuple[float, dict, Exception | None]:
                 """chi2 of real runs at th (one per seed); an unstable run (e.g. an occlusion
                 the membrane cannot hold) is recorded and scores infinity."""
                 try:
-                    obs = runs_at(th)
+                    obs = runs_at(c, th, stiff)
                 except SimulationUnstable as exc:
                     calibration.append({"theta": round(th, 5), "chi2": None,
                                         "source": f"simulator: unstable ({exc})"})
@@ -1077,31 +1092,25 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
     tss_before, tss_after, tss_floor = {}, {}, {}
     for st in states:
         h = held(st)
-        segs = sorted(st.ds.slices)
-        aft, bef, sig = after_twin[st.name], before_twin[st.name], sigma_k[st.name]
         v_key = "mean_velocity_cm_s"
-        for i, seg in enumerate(segs):
+        for i, seg in enumerate(sorted(st.ds.slices)):
             key = f"{st.name}/seg{seg}"
-            v_m = st.meas.values[v_key][i, h]
-            b = float(np.nansum((bef.values[v_key][i, h] - v_m) ** 2))
-            a = float(np.nansum((aft.values[v_key][i, h] - v_m) ** 2))
+            b, chi_b, n_b = _held_out_misfit(st.meas, before_twin[st.name], sigma_k[st.name], i, h)
+            a, chi_a, _ = _held_out_misfit(st.meas, after_twin[st.name], sigma_k[st.name], i, h)
             # the TSS a perfect model would score: the truth is one chaotic run, the twin the
             # mean of seeds_k runs: they differ by (1 + 1/seeds_k) x the run-to-run variance
             # (baseline and replicates), plus the scanner's noise on the ROI mean
             f = float(np.nansum((1.0 + 1.0 / seeds_k) * st.run_var[v_key][i, h])
                       + np.nansum(st.base.scanner_var[v_key][i, h]))
             tss_floor[key] = round(f, 6)
-            zb = np.concatenate([((st.meas.values[k] - bef.values[k]) / sig[k])[i, h]
-                                 for k in OBSERVABLES])
-            za = np.concatenate([((st.meas.values[k] - aft.values[k]) / sig[k])[i, h]
-                                 for k in OBSERVABLES])
             tss_before[key], tss_after[key] = round(b, 6), round(a, 6)
             per_segment.append({"condition": st.name, "segment": seg,
                                 "tss_before": round(b, 6), "tss_after": round(a, 6),
                                 "tss_noise_floor": round(f, 6),
-                                "chi2_before": round(float(np.nansum(zb ** 2)), 3),
-                                "chi2_after": round(float(np.nansum(za ** 2)), 3),
-                                "n_held_out": int(np.isfinite(zb).sum())})
+                                "chi2_before": round(chi_b, 3), "chi2_after": round(chi_a, 3),
+                                "n_held_out": n_b})
+    stated = (_stated_model(reference, candidates(cfg), runs_at, stiff, states, held, sigma_k,
+                            gamma_ref) if reference else None)
     dis = []
     from .motility import schedule_for
     for st in states:
@@ -1128,7 +1137,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         "signature_cosine": sel["signature_cosine"], "mirrored_signatures": mirrored,
         "library": list(cands),
         "calibration": calibration, "calibration_numerics": stiffened,
-        "further_effect": further,
+        "further_effect": further, "stated_model": stated,
         "calibrated": effect != "none" and (cands[effect].scanner or calibrate),
         "effect_signal_to_noise": round(effect_snr, 3) if effect_snr is not None else None,
         "calibration_seeds": seeds_k,
@@ -1191,6 +1200,42 @@ def _further_effect(effect: str, signatures: dict, after_twin: dict, sigma_k: di
             "dispersion": again["dispersion"], "ranking": again["ranking"],
             "scores": {k: {f: again["scores"][k][f] for f in keep} for k in again["ranking"]},
             "confounded_with": again["confounded_with"]}
+
+
+def _held_out_misfit(meas: Observed, twin: Observed, sigma: dict, i: int,
+                     held: np.ndarray) -> tuple[float, float, int]:
+    """On the held-out dynamics of the i-th slice: the TSS of the slice-mean velocity (cm2/s2),
+    the chi2 of all observables standardised by sigma, and their number."""
+    v = "mean_velocity_cm_s"
+    tss = float(np.nansum((twin.values[v][i, held] - meas.values[v][i, held]) ** 2))
+    z = np.concatenate([((meas.values[k] - twin.values[k]) / sigma[k])[i, held]
+                        for k in OBSERVABLES])
+    return tss, float(np.nansum(z ** 2)), int(np.isfinite(z).sum())
+
+
+def _stated_model(reference: dict[str, float], library: list[Candidate], runs_at, numerics: dict,
+                  states: list, held, sigma_k: dict, gamma_ref: float) -> dict:
+    """A model stated by the caller -- one candidate at a given theta, e.g. a synthetic data
+    set's truth in `benchmarks/discovery.py --stated-truth` -- scored on the held-out dynamics
+    like the calibrated twin: at the calibration's seeds and numerics, so that what it leaves
+    is what a perfect calibration of that effect would leave of the TSS (the data's own chaos
+    and noise), measured rather than estimated as the noise floor is. The scanner offset
+    shifts the baseline's velocities, as its calibration does."""
+    (name, theta), = reference.items()
+    c = {k.name: k for k in library}[name]
+    if c.scanner:
+        twin = {st.name: _offset(st.base, theta) for st in states}
+        runs = 0
+    else:
+        obs = runs_at(c, float(theta), numerics)
+        twin = {k: _mean_observed(v) for k, v in obs.items()}
+        runs = sum(len(v) for v in obs.values())
+    fits = [_held_out_misfit(st.meas, twin[st.name], sigma_k[st.name], i, held(st))
+            for st in states for i in range(len(st.ds.slices))]
+    return {"effect": name, "theta": round(float(theta), 5),
+            "parameters": c.parameters(theta, states[0].sim.eta_newtonian, gamma_ref),
+            "tss_total": round(sum(f[0] for f in fits), 6),
+            "chi2_held_out": round(sum(f[1] for f in fits), 3), "runs": runs}
 
 
 def _offset(obs: Observed, c: float) -> Observed:

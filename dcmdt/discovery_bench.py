@@ -114,7 +114,7 @@ def _excess_reduction(before: float, after: float, floor: float | None) -> float
 
 def score(cases: list[Path], profile: str, out: Path, runs: Path, log=print,
           jobs: int = 2, name_only: frozenset[str] = frozenset(),
-          library: tuple[str, ...] | None = None) -> dict:
+          library: tuple[str, ...] | None = None, stated_truth: bool = False) -> dict:
     """Discover every case (sharing `runs`), score against the truth, one case after another,
     each with `jobs` cores: the first makes the shared runs (`jobs` at a time); a later case's
     own runs (a mirrored probe at its pair seeds, calibration points) come a few at a time, and
@@ -124,12 +124,18 @@ def score(cases: list[Path], profile: str, out: Path, runs: Path, log=print,
     idle: measured in the suite's discovery, three lone one-rank runs in a row, 11.5 min on a
     machine ≈ 3.4× slower than usual.) Cases
     named in `name_only` are named without calibration runs (`dcmdt discover --name-only`);
-    `library` restricts the candidates (`dcmdt discover --candidates`)."""
+    `library` restricts the candidates (`dcmdt discover --candidates`). With `stated_truth`,
+    every calibrated case of one effect also scores its truth as a stated model
+    (`discovery._stated_model`: the truth's theta at the calibration's seeds), so that the
+    TSS a perfect calibration leaves is measured beside the one the calibration left."""
     def verdict(case: Path) -> dict:
+        truth = truth_of(case)
+        reference = ({truth["effect"]: truth["theta"]} if stated_truth and truth["theta"]
+                     and case.name not in name_only else None)
         try:
             return discovery.discover(case, profile, Path(out) / case.name, runs=runs, log=log,
                                       jobs=jobs, calibrate=case.name not in name_only,
-                                      library=library)
+                                      library=library, reference=reference)
         except Exception as exc:        # one failed case is a result, not the end of the table
             return {"effect": "error", "error": f"{type(exc).__name__}: {exc}", "parameters": {},
                     "warning": None, "tss_before_total": 0.0, "tss_after_total": 0.0,
@@ -164,6 +170,13 @@ def table(items: list[tuple[str, dict, dict]]) -> dict:
                      "tss_noise_floor": v["tss_noise_floor_total"],
                      "tss_excess_reduction": _excess_reduction(before, after,
                                                                v["tss_noise_floor_total"]),
+                     # a stated model's (score(stated_truth=True): the truth's) TSS and
+                     # reduction, at the calibration's seeds: what a perfect calibration leaves
+                     "stated_model": (v.get("stated_model") or {}).get("parameters"),
+                     "tss_stated_model": (v.get("stated_model") or {}).get("tss_total"),
+                     "tss_reduction_stated_model": (
+                         round(1 - v["stated_model"]["tss_total"] / before, 4)
+                         if v.get("stated_model") and before > 0 else None),
                      "chi2_before_held_out": v.get("chi2_before_held_out"),
                      "chi2_after_held_out": v.get("chi2_after_held_out"),
                      "n_held_out": v.get("n_held_out"),
@@ -185,7 +198,14 @@ def table(items: list[tuple[str, dict, dict]]) -> dict:
             "null_cases": len(nulls),
             "calibrations": {"checked": len(checked),
                              "met": sum(c["met"] for c in checked),
-                             "tss_halved": sum(c["tss_halved"] for c in checked)},
+                             "tss_halved": sum(c["tss_halved"] for c in checked),
+                             # of the checked cases with a stated truth: its own TSS halved
+                             "stated_truth": sum(r["tss_stated_model"] is not None for r in rows
+                                                 if r["calibration_checks"] is not None),
+                             "tss_halved_by_stated_truth": sum(
+                                 r["tss_reduction_stated_model"] >= 0.5 for r in rows
+                                 if r["calibration_checks"] is not None
+                                 and r["tss_reduction_stated_model"] is not None)},
             "correct": sum(r["right"] for r in rows), "total": len(rows)}
 
 
@@ -208,10 +228,12 @@ def write_table_page(path: Path, result: dict, title: str, note: str = "",
                    for t in labels)
     keys = ("true_effect", "true_theta", "named", "theta", "calibration_seeds", "tss_before",
             "tss_after", "tss_reduction", "tss_noise_floor", "tss_excess_reduction",
+            "tss_stated_model", "tss_reduction_stated_model",
             "chi2_before_held_out", "chi2_after_held_out", "further_effect", "simulator_runs",
             "wall_seconds")
     heads = ("case", "true", "true θ", "named", "θ", "seeds per point", "TSS before",
              "TSS after", "reduction", "TSS noise floor", "excess over the floor closed",
+             "TSS of the truth at the calibration's seeds", "its reduction",
              "χ² held out before", "χ² after", "further effect after the calibration", "runs",
              "wall s", "calibration met")
     link = lambda name: (f"<a href='{html.escape(links[name])}'>{html.escape(name)}</a>"
@@ -228,7 +250,10 @@ def write_table_page(path: Path, result: dict, title: str, note: str = "",
         "meeting their tolerance with the gap closed (the TSS's excess over the noise floor "
         "and the held-out χ²'s over its noise level, n × φ, halved): "
         f"{cal['met']} of {cal['checked']}; TSS itself halved: {cal['tss_halved']} of "
-        f"{cal['checked']}.</p>"
+        f"{cal['checked']}"
+        + (f"; by the truth itself, run at the calibration's seeds: "
+           f"{cal['tss_halved_by_stated_truth']} of {cal['stated_truth']}"
+           if cal.get("stated_truth") else "") + ".</p>"
         "<h2>Confusion table (rows: true effect, columns: named effect)</h2><table border=1>"
         "<tr><th></th>" + "".join(f"<th>{html.escape(n)}</th>" for n in labels) + "</tr>"
         + conf + "</table><h2>Cases</h2><table border=1><tr>"

@@ -135,3 +135,23 @@ def test_the_verdict_records_its_library(scored, discovery_dir):
     v = json.loads((discovery_dir / CASES[0].name / "verdict.json").read_text())
     assert v["library"] == list(LIBRARY)
     assert set(v["scores"]) <= set(LIBRARY)
+
+
+def test_a_stated_model_at_the_calibrated_theta_scores_as_the_calibrated_twin(
+        scored, discovery_dir, tmp_path):
+    """`discover(reference=...)` (benchmarks/discovery.py --stated-truth) scores a stated model
+    at the calibration's seeds and numerics: stated at the calibrated theta, it is the
+    calibrated twin, run for run, so it reuses the calibration's runs (no new run) and scores
+    its held-out TSS and chi2 exactly; the verdict is otherwise the same."""
+    from dcmdt import discovery
+    case = next(c for c in CASES if c.name == CALIBRATED[0])
+    first = scored[case.name]
+    again = discovery.discover(case, "test", tmp_path / "again", runs=discovery_dir / "runs",
+                               log=lambda m: None, library=LIBRARY,
+                               reference={first["named"]: first["theta"]})
+    stated = again["stated_model"]
+    assert again["simulator_runs"]["run_this_call"] == 0, again["simulator_runs"]
+    assert stated["effect"] == first["named"] and stated["runs"] == again["calibration_seeds"]
+    assert stated["tss_total"] == pytest.approx(again["tss_after_total"], abs=2e-6), stated
+    assert stated["chi2_held_out"] == pytest.approx(again["chi2_after_held_out"], abs=0.01)
+    assert (again["effect"], again["parameters"]["theta"]) == (first["named"], first["theta"])

@@ -215,6 +215,19 @@ def test_an_unknown_candidate_is_rejected_before_any_simulation(tmp_path, value,
     assert not (tmp_path / "out" / "runs").exists()
 
 
+@pytest.mark.parametrize("reference, message", [
+    ({"viscosity": 0.1}, "one candidate of rheology"),
+    ({"tilt_deg": 5.0, "rheology": 0.5}, "one candidate of"),
+    ({"timing_offset_s": 99.0}, r"timing_offset_s=99.0.*within the candidate's bounds"),
+])
+def test_a_stated_model_outside_the_library_is_rejected_before_any_simulation(
+        tmp_path, reference, message):
+    ds = ROOT / "data_synthetic" / "test" / "fast_LOVIS_fill0.6"
+    with pytest.raises(discovery.ConfigError, match=message):
+        discovery.discover(ds, "test", tmp_path / "out", reference=reference, log=lambda m: None)
+    assert not (tmp_path / "out" / "runs").exists()
+
+
 def test_a_library_subset_keeps_the_configs_candidates_in_order():
     cfg = load_config("test")
     names = [c.name for c in discovery.candidates(cfg, ("tilt_deg", "rheology"))]
