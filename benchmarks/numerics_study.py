@@ -6,7 +6,8 @@ the peak bottom-wall shear rate there and its mean during the local contraction 
 workflow's definitions, from the particles), the density deviation and the cost. It tells how far the paper's numerics are from converged.
 `--variant` adds consistent-numerics cases for the convergence check (doubling c0, halving dt);
 `--seeds` runs every case from several seeded perturbed starts (`run.seed`), so that a change
-of the numerics can be told from the run-to-run spread of the peaks.
+of the numerics can be told from the run-to-run spread of the peaks; `--keep DIR --reuse`
+analyses the complete runs a former invocation left in DIR (a further variant beside them).
 
     python benchmarks/numerics_study.py --speed fast            # quick profile, LOVIS, 0.6
     python benchmarks/numerics_study.py --speed fast --c0 "" \
@@ -48,6 +49,10 @@ def main() -> None:
                     help="simulated seconds (default: the whole wave); 24 covers segment 6 "
                          "of the fast wave")
     ap.add_argument("--keep", default=None, help="keep the run directories under this folder")
+    ap.add_argument("--reuse", action="store_true",
+                    help="with --keep: analyse a complete run already there instead of running "
+                         "it again (a case's directory is named by its numerics, c0, variant "
+                         "and seed: give the same --set and --duration as the run that made it)")
     ap.add_argument("--variant", action="append", default=[], metavar="NAME:KEY=V[;KEY=V]",
                     help="extra consistent-numerics cases, e.g. "
                          "'c0x2:numerics.consistent.c0_m_s=10' (convergence checks)")
@@ -55,6 +60,8 @@ def main() -> None:
                     help="a config key for every case, before a variant's own (the numerics "
                          "set to study, e.g. the former default of docs/engine.md 6e)")
     args = ap.parse_args()
+    if args.reuse and not args.keep:
+        ap.error("--reuse needs --keep (the folder of the runs to reuse)")
     for v in [None, *args.variant]:    # a bad key stops here, before any run
         extra = v.partition(":")[2].split(";") if v else []
         try:
@@ -83,11 +90,15 @@ def main() -> None:
                 cmd += ["--duration", str(args.duration)]
             for item in (*args.set, *sets):
                 cmd += ["--set", item]
-            proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+            done = (out / "run.json").exists() and json.loads(
+                (out / "run.json").read_text()).get("status") == "complete"
+            stderr = "" if args.reuse and done else subprocess.run(
+                cmd, cwd=ROOT, capture_output=True, text=True).stderr
             meta = json.loads((out / "run.json").read_text()) if (out / "run.json").exists() else {}
             row = {"numerics": numerics, "c0_m_s": c0 if c0 is not None else
                    meta.get("parameters", {}).get("numerics", {}).get("c0_m_s"),
-                   "seed": meta.get("seed", seed), "status": meta.get("status", proc.stderr[-300:])}
+                   "seed": meta.get("seed", seed), "status": meta.get("status", stderr[-300:]),
+                   "reused": bool(args.reuse and done)}
             if meta:
                 row.update(max_density_deviation=meta.get("max_density_deviation"),
                            density_deviation_p999=meta.get("density_deviation_p999"),
