@@ -55,12 +55,15 @@ DEVIATIONS = [
      "(measured: segment 6's slow backflow moves by 0.7 standard errors for a 13x viscosity, "
      "benchmarks/backflow_viscosity.py); a viscosity effect in the DCM would come from its "
      "water-driven membrane yielding to the more viscous fluid (not modelled)."),
-    ("Convergence", "The default's wall shear is not shown converged to the issue's 5 %: in a "
-     "3-seed ensemble study (quick, fast wave, LOVIS, fill 0.6) doubling c0 to 10 m/s lowered "
-     "the contraction-mean bottom-wall shear at segment 6 by 25 % (8.2 standard errors); the "
-     "other shear figures moved by 2-25 % within 2.3 SE under c0 x 2 or dt / 2, and the velocity "
-     "peaks by <= 9.5 %, within the ensembles' +-10 % resolution (benchmarks/numerics_study.py; "
-     "docs/engine.md section 6e; the former default: +9-14 % at segment 2, section 6c)."),
+    ("Convergence", "The default is converged in dt but not in c0 (the issue asks <= 5 % for "
+     "either). At the paper's 2.35 mm, where the fluid's viscosity is the same at c0 = 5 and "
+     "10 m/s (LOVIS 26.3 / 26.7 mPa s), 3-seed ensembles (fast wave, LOVIS, fill 0.6) resolve "
+     "1-5 %: doubling c0 strengthened segment 6's velocity peaks by 10-16 % and moved the "
+     "contraction-mean bottom-wall shear by -21 % (segment 2) and +40 % (segment 6), 3-10 "
+     "standard errors; halving dt moved every figure by <= 5 % but segment 2's backflow peak "
+     "(-5.7 %). At quick's 4 mm doubling c0 makes the fluid act several times as viscous, so it "
+     "tests no single fluid there (the wall shear moved by up to 25 %, the velocity peaks <= 9.5 "
+     "%). c0 = 10 m/s costs 1.7x per run (benchmarks/numerics_study.py; docs/engine.md 6c, 6e)."),
     ("Shear-rate gradient", "Scanner shear rates use central differences over 2L (correct); the "
      "paper's eqs. 16-17 divide by L, doubling them (`shear_convention: paper`). At 1.1 mm voxels "
      "the bottom-wall value reads 28 % below the true wall shear of a Poiseuille flow "
