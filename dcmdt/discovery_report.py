@@ -109,6 +109,17 @@ def _mirrored_note(mirrored: dict) -> str:
             "the re-scored values.</p>")
 
 
+def _stated_note(stated: dict | None) -> str:
+    """A stated model's held-out score (discover(reference=...); the benchmark's truth)."""
+    if not stated:
+        return ""
+    return (f"<p>Stated model {html.escape(stated['effect'])} at θ = {stated['theta']:.5g}, "
+            "run at the calibration's seeds and numerics: TSS "
+            f"{stated['tss_total']:.4g} cm²/s², χ² {stated['chi2_held_out']:.4g} on the same "
+            "held-out dynamics. Where it is the truth, this is the TSS a perfect calibration "
+            "leaves on this data set, one realisation of what the noise floor estimates.</p>")
+
+
 def _further_note(further: dict | None, effect: str) -> str:
     """The selection again on the residual the calibrated twin leaves: a further effect?"""
     if not further:
@@ -176,6 +187,7 @@ def write_page(path: Path, verdict: dict, states, after: dict, before: dict) -> 
         f"{verdict['method'].get('replicates', 1)} replicate(s) and the scanner's noise — is "
         f"{verdict['tss_noise_floor_total']:.4g} cm²/s²: a gap at the floor cannot shrink "
         "further, whatever the model.</p>",
+        _stated_note(verdict.get("stated_model")),
         "<h2>1. Where they disagree</h2>",
         "<p>χ² per degree of freedom of the standardised residual (measurement − twin) / σ, by "
         "segment, phase of the wave at that segment, observable and slice region; flagged "
