@@ -90,15 +90,16 @@ def main() -> None:
                 cmd += ["--duration", str(args.duration)]
             for item in (*args.set, *sets):
                 cmd += ["--set", item]
-            done = (out / "run.json").exists() and json.loads(
-                (out / "run.json").read_text()).get("status") == "complete"
-            stderr = "" if args.reuse and done else subprocess.run(
-                cmd, cwd=ROOT, capture_output=True, text=True).stderr
-            meta = json.loads((out / "run.json").read_text()) if (out / "run.json").exists() else {}
+            read = lambda: (json.loads((out / "run.json").read_text())
+                            if (out / "run.json").exists() else {})
+            done = args.reuse and read().get("status") == "complete"
+            stderr = "" if done else subprocess.run(cmd, cwd=ROOT, capture_output=True,
+                                                    text=True).stderr
+            meta = read()
             row = {"numerics": numerics, "c0_m_s": c0 if c0 is not None else
                    meta.get("parameters", {}).get("numerics", {}).get("c0_m_s"),
                    "seed": meta.get("seed", seed), "status": meta.get("status", stderr[-300:]),
-                   "reused": bool(args.reuse and done)}
+                   "reused": done}
             if meta:
                 row.update(max_density_deviation=meta.get("max_density_deviation"),
                            density_deviation_p999=meta.get("density_deviation_p999"),

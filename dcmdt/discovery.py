@@ -743,6 +743,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
     cfg = load_config(profile)
     dc = cfg["discovery"]
     cands = {c.name: c for c in candidates(cfg, library)}
+    stated_candidate, stated_theta = None, 0.0      # the stated model's candidate and theta
     if reference is not None:
         known = {c.name: c for c in candidates(cfg)}
         if len(reference) != 1 or not set(reference) <= set(known):
@@ -753,6 +754,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         if not lo <= float(th) <= hi:
             raise ConfigError(f"stated model {name}={th!r}: allowed theta within the "
                               f"candidate's bounds [{lo:g}, {hi:g}]")
+        stated_candidate, stated_theta = known[name], float(th)
     gamma_ref = float(dc["rheology_reference_shear_s"])
     jobs = jobs or min(2, os.cpu_count() or 1)
     states: list[ConditionState] = []
@@ -1109,8 +1111,8 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                                 "tss_noise_floor": round(f, 6),
                                 "chi2_before": round(chi_b, 3), "chi2_after": round(chi_a, 3),
                                 "n_held_out": n_b})
-    stated = (_stated_model(reference, candidates(cfg), runs_at, stiff, states, held, sigma_k,
-                            gamma_ref) if reference else None)
+    stated = (_stated_model(stated_candidate, stated_theta, runs_at, stiff, states, held,
+                            sigma_k, gamma_ref) if stated_candidate else None)
     dis = []
     from .motility import schedule_for
     for st in states:
@@ -1213,26 +1215,24 @@ def _held_out_misfit(meas: Observed, twin: Observed, sigma: dict, i: int,
     return tss, float(np.nansum(z ** 2)), int(np.isfinite(z).sum())
 
 
-def _stated_model(reference: dict[str, float], library: list[Candidate], runs_at, numerics: dict,
-                  states: list, held, sigma_k: dict, gamma_ref: float) -> dict:
+def _stated_model(c: Candidate, theta: float, runs_at, numerics: dict, states: list, held,
+                  sigma_k: dict, gamma_ref: float) -> dict:
     """A model stated by the caller -- one candidate at a given theta, e.g. a synthetic data
     set's truth in `benchmarks/discovery.py --stated-truth` -- scored on the held-out dynamics
     like the calibrated twin: at the calibration's seeds and numerics, so that what it leaves
     is what a perfect calibration of that effect would leave of the TSS (the data's own chaos
     and noise), measured rather than estimated as the noise floor is. The scanner offset
     shifts the baseline's velocities, as its calibration does."""
-    (name, theta), = reference.items()
-    c = {k.name: k for k in library}[name]
     if c.scanner:
         twin = {st.name: _offset(st.base, theta) for st in states}
         runs = 0
     else:
-        obs = runs_at(c, float(theta), numerics)
+        obs = runs_at(c, theta, numerics)
         twin = {k: _mean_observed(v) for k, v in obs.items()}
         runs = sum(len(v) for v in obs.values())
     fits = [_held_out_misfit(st.meas, twin[st.name], sigma_k[st.name], i, held(st))
             for st in states for i in range(len(st.ds.slices))]
-    return {"effect": name, "theta": round(float(theta), 5),
+    return {"effect": c.name, "theta": round(theta, 5),
             "parameters": c.parameters(theta, states[0].sim.eta_newtonian, gamma_ref),
             "tss_total": round(sum(f[0] for f in fits), 6),
             "chi2_held_out": round(sum(f[1] for f in fits), 3), "runs": runs}
