@@ -61,9 +61,11 @@ DEVIATIONS = [
      "1-5 %: doubling c0 strengthened segment 6's velocity peaks by 10-16 % and moved the "
      "contraction-mean bottom-wall shear by -21 % (segment 2) and +40 % (segment 6), 3-10 "
      "standard errors; halving dt moved every figure by <= 5 % but segment 2's backflow peak "
-     "(-5.7 %). At quick's 4 mm doubling c0 makes the fluid act several times as viscous, so it "
-     "tests no single fluid there (the wall shear moved by up to 25 %, the velocity peaks <= 9.5 "
-     "%). c0 = 10 m/s costs 1.7x per run (benchmarks/numerics_study.py; docs/engine.md 6c, 6e)."),
+     "(-5.7 %). A third c0 (7.07 m/s) settles segment 6's wall shear (+1 % from 7.07 to 10), "
+     "not the velocity peaks (about 5 % per factor 1.41 of c0 over 5-10 m/s). At quick's 4 mm "
+     "doubling c0 makes the fluid act several times as viscous, so it tests no single fluid "
+     "there (the wall shear moved by up to 25 %, the velocity peaks <= 9.5 %). c0 = 10 m/s "
+     "costs 1.7x per run (benchmarks/numerics_study.py; docs/engine.md 6c, 6e)."),
     ("Shear-rate gradient", "Scanner shear rates use central differences over 2L (correct); the "
      "paper's eqs. 16-17 divide by L, doubling them (`shear_convention: paper`). At 1.1 mm voxels "
      "the bottom-wall value reads 28 % below the true wall shear of a Poiseuille flow "
