@@ -32,8 +32,7 @@ def slice_velocity_peaks(run_dir: str | Path, p: SimulationParams,
     for seg in segments:
         t, v = trajectory.slice_mean_velocity(run_dir, p.geometry.segment_centre_x_m(seg))
         v = smoothed(t, v)
-        ev = sch.events(seg)
-        idx = np.flatnonzero((t >= ev["relax_start_s"]) & (t <= ev["released_s"]))
+        idx = np.flatnonzero(sch.in_episode(t, seg))
         i_fwd, i_back = idx[np.argmax(v[idx])], idx[np.argmin(v[idx])]
         out[f"segment_{seg}_peak_antegrade_cm_s"] = round(100 * float(v[i_fwd]), 3)
         out[f"segment_{seg}_peak_backflow_cm_s"] = round(100 * float(v[i_back]), 3)
@@ -300,8 +299,7 @@ def contraction_summary(table, schedule) -> list[dict]:
     for (source, seg), grp in table.groupby(["source", "segment"], sort=True):
         t = grp["time_s"].to_numpy()
         contracting = schedule.target(t, int(seg)) > 1e-9
-        ev = schedule.events(int(seg))
-        episode = (t >= ev["relax_start_s"]) & (t <= ev["released_s"])
+        episode = schedule.in_episode(t, int(seg))
         gw = grp["bottom_wall_shear_rate_s"].to_numpy()
         v = grp["mean_velocity_cm_s"].to_numpy()
         row = {"source": source, "segment": int(seg),

@@ -56,6 +56,13 @@ class Schedule:
                 "released_s": after[0] if after else knots[-1][0],
                 "relaxation": min(occ), "contraction": max(occ)}
 
+    def in_episode(self, t: np.ndarray, segment: int) -> np.ndarray:
+        """Mask of the times within the segment's local contraction episode (`events`: from
+        its relaxation start to its return to the neutral lumen), where the metrics take its
+        antegrade and backflow peaks."""
+        ev = self.events(segment)
+        return (t >= ev["relax_start_s"]) & (t <= ev["released_s"])
+
 
 def ppw_schedule(m: MotilityParams, g: GeometryParams, t0: float = 0.0) -> Schedule:
     """Propagating wave, segment 1 to the last (antegrade) or back (retrograde); each segment
