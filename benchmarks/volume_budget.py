@@ -70,6 +70,14 @@ def main() -> None:
     runs = [Path(a) for a in sys.argv[1:]]
     if not runs:
         sys.exit(__doc__)
+    for r in runs:                      # every run checked before the first is read
+        if not (r / "run.json").is_file():
+            sys.exit(f"volume_budget: {r} is not a run directory (no run.json); give the run "
+                     "directories a numerics_study.py --keep DIR or dcmdt simulate --out made")
+        status = json.loads((r / "run.json").read_text()).get("status")
+        if status != "complete":
+            sys.exit(f"volume_budget: the run in {r} is not complete (status {status!r}); its "
+                     "frames are partial (resume it: dcmdt simulate --resume --out DIR)")
     rows = []
     for r in runs:
         rows.append(budget(r))
