@@ -25,6 +25,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from dcmdt import trajectory  # noqa: E402
+from dcmdt.analysis import complete_run  # noqa: E402
+from dcmdt.config import ConfigError  # noqa: E402
 from dcmdt.metrics import TwinMetrics, smoothed  # noqa: E402
 from dcmdt.motility import schedule_for  # noqa: E402
 
@@ -70,14 +72,11 @@ def main() -> None:
     runs = [Path(a) for a in sys.argv[1:]]
     if not runs:
         sys.exit(__doc__)
-    for r in runs:                      # every run checked before the first is read
-        if not (r / "run.json").is_file():
-            sys.exit(f"volume_budget: {r} is not a run directory (no run.json); give the run "
-                     "directories a numerics_study.py --keep DIR or dcmdt simulate --out made")
-        status = json.loads((r / "run.json").read_text()).get("status")
-        if status != "complete":
-            sys.exit(f"volume_budget: the run in {r} is not complete (status {status!r}); its "
-                     "frames are partial (resume it: dcmdt simulate --resume --out DIR)")
+    try:                                # every run checked before the first is read
+        for r in runs:
+            complete_run(r, argument="RUN_DIR")
+    except ConfigError as exc:
+        sys.exit(f"volume_budget: {exc}")
     rows = []
     for r in runs:
         rows.append(budget(r))

@@ -25,14 +25,16 @@ from .config import ConfigError, load_config, resolve
 from .motility import schedule_for
 
 
-def _complete_run(run_dir: Path) -> dict:
+def complete_run(run_dir: Path, argument: str = "--run") -> dict:
+    """run.json of a complete run given as `argument`; ConfigError naming the argument, the
+    value and what is allowed where there is no run or only a partial one."""
     meta_path = run_dir / "run.json"
     if not meta_path.exists():
-        raise ConfigError(f"argument --run has value '{run_dir}': no run.json there; allowed: "
-                          "a run directory written by `dcmdt simulate`")
+        raise ConfigError(f"argument {argument} has value '{run_dir}': no run.json there; "
+                          "allowed: a run directory written by `dcmdt simulate`")
     meta = json.loads(meta_path.read_text())
     if meta.get("status") != "complete":
-        raise ConfigError(f"argument --run has value '{run_dir}': the run's status is "
+        raise ConfigError(f"argument {argument} has value '{run_dir}': the run's status is "
                           f"{meta.get('status')!r}; allowed: a complete run (resume it with "
                           "`dcmdt simulate --resume`)")
     return meta
@@ -70,7 +72,7 @@ def write_metrics(rows: list[dict], schedule, out: Path, info: dict) -> pd.DataF
 def run_command(args) -> int:
     t0 = time.time()
     if args.command == "observe":
-        meta = _complete_run(args.run)
+        meta = complete_run(args.run)
         protocol = _protocol(args, meta)
         path = observation.write_observation(args.run, args.out, protocol)
         ds = measured.load(path)
@@ -81,7 +83,7 @@ def run_command(args) -> int:
     # metrics
     conv = args.shear_convention
     if args.run is not None:
-        meta = _complete_run(args.run)
+        meta = complete_run(args.run)
         p = trajectory.run_params(args.run)
         protocol = observation.without_noise(_protocol(args, meta))
         segs = [s_ for s_ in protocol.segments if s_ <= p.geometry.segments]
