@@ -80,6 +80,14 @@ numerics:
                                      # hydrostatic state at rest below its level, whose gradient
                                      # is applied exactly (the compiled plugin): without it the
                                      # loaded fluid holds a yield stress (docs/engine.md 7, 6e)
+    # hydrostatic_level: fixed       # (unset = fixed) the subtraction's level: `fixed`, the
+                                     # initial free surface (a trough below it keeps the weight
+                                     # of the fluid that left it: a standing wave creeps
+                                     # instead of oscillating); `surface`, the fluid's own
+                                     # surface along the axis, found at every step (the
+                                     # standing wave within 3 % of theory; an option, not yet
+                                     # the default: docs/engine.md 7, "A free surface below
+                                     # the level")
   paper:
     c0_m_s: 0.1
     density: summation               # sph/rhosum with h_density

@@ -58,6 +58,7 @@ definitions:
       density_bound: {type: number, exclusiveMinimum: 0}
       core_range_over_spacing: {type: number, minimum: 0, maximum: 0.9}
       hydrostatic_subtraction: {type: boolean}
+      hydrostatic_level: {enum: [fixed, surface]}
       kernel: {enum: [lucy, wendland]}
 properties:
   geometry:

@@ -293,6 +293,10 @@ class NumericsParams:
     # the fluid's initial free surface, whose gradient is applied exactly (dcmdt/sph, the
     # compiled plugin; docs/engine.md 7). An option, not the default
     hydrostatic_subtraction: bool = False
+    # the level of that subtraction: `fixed`, the fluid's initial free surface; `surface`, its
+    # own free surface along the axis, found at every force evaluation (docs/engine.md 7, "A
+    # free surface below the level")
+    hydrostatic_level: str = "fixed"
 
     def fluid_particle_mass_kg(self, rho0_kg_m3: float) -> float:
         return rho0_kg_m3 * self.fluid_spacing_m ** 3 * self.fluid_mass_factor
@@ -531,7 +535,14 @@ def resolve(cfg: Mapping, for_run: bool = True) -> SimulationParams:
         neighbor_skin_m=cfg["numerics"]["neighbor_skin_over_h"] * h,
         kernel=nset.get("kernel", "lucy"),
         fluid_mass_factor=_fluid_mass_factor(nset),
-        hydrostatic_subtraction=bool(nset.get("hydrostatic_subtraction", False)))
+        hydrostatic_subtraction=bool(nset.get("hydrostatic_subtraction", False)),
+        hydrostatic_level=nset.get("hydrostatic_level", "fixed"))
+    if numerics.hydrostatic_level != "fixed" and not numerics.hydrostatic_subtraction:
+        raise ConfigError(
+            f"config key 'numerics.{run_cfg['numerics']}.hydrostatic_level' has value "
+            f"{numerics.hydrostatic_level!r} with hydrostatic_subtraction false; allowed: "
+            "'fixed', or 'surface' with hydrostatic_subtraction true (it is that subtraction's "
+            "level)")
     for key, value, off in (("kernel", numerics.kernel, "lucy"),
                             ("hydrostatic_subtraction", numerics.hydrostatic_subtraction, False)):
         if value != off and (numerics.viscosity != "morris" or numerics.density != "summation"):

@@ -124,6 +124,11 @@ def neighbor_line(n) -> str:
     return f"neighbor {n.neighbor_skin_m:.6e} bin"
 
 
+SURFACE_BIN_OVER_SPACING = 4.0
+SURFACE_LAYER_OVER_SPACING = 0.5
+SURFACE_OFFSET_OVER_SPACING = -0.5
+
+
 def pair_section(p: SimulationParams, level_m: float | None = None) -> list[str]:
     """pair_style and pair_coeff lines of the fluid model (shared with dcmdt.verification).
     With shear-thinning rheology every viscosity class is a fluid type; a pair of classes
@@ -146,6 +151,13 @@ def pair_section(p: SimulationParams, level_m: float | None = None) -> list[str]
     if n.hydrostatic_subtraction and level_m is not None and fluid.gravity_m_s2 > 0:
         gv = " ".join(f"{fluid.gravity_m_s2 * c:.9g}" for c in fluid.gravity_direction)
         hydro = f" hydro {gv} {fluid.gravity_m_s2 * level_m:.9g}"
+        if n.hydrostatic_level == "surface":
+            # the level found from the fluid itself: bins of SURFACE_BIN_OVER_SPACING spacings
+            # along the axis, the mean height of each bin's top layer (within half a spacing
+            # of its highest particle), the surface half a spacing above those centres
+            s = n.fluid_spacing_m
+            hydro += (f" surface {SURFACE_BIN_OVER_SPACING * s:.9g} {SURFACE_LAYER_OVER_SPACING * s:.9g}"
+                      f" {SURFACE_OFFSET_OVER_SPACING * s:.9g}")
     if n.kernel != "lucy" or n.hydrostatic_subtraction:  # config.resolve: Morris, summation
         lammps_plugin.require(n.kernel, n.hydrostatic_subtraction)
         rhosum, sph_style = lammps_plugin.DENSITY, lammps_plugin.MOMENTUM

@@ -271,6 +271,127 @@ def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings:
             "assigned_viscosity_pa_s": eta_bins}
 
 
+
+def damped_cosine_fit(t: np.ndarray, y: np.ndarray, omega_guess: float) -> dict:
+    """Least-squares fit of y = e^(-g t) (a cos(w t) + b sin(w t)) + c: the angular frequency w,
+    the decay rate g (negative: growing) and the fraction of y's variance the fit explains.
+    For each (w, g) on a grid (w from 0.1 to 4 x omega_guess, g from -5 to 50 1/s) a, b, c are
+    linear; the best pair is refined on a finer grid around it."""
+    t = np.asarray(t, float)
+    y = np.asarray(y, float)
+
+    def best(ws, gs):
+        out = (np.inf, 0.0, 0.0)
+        for g in gs:
+            env = np.exp(-g * t)
+            for w in ws:
+                A = np.column_stack([env * np.cos(w * t), env * np.sin(w * t), np.ones_like(t)])
+                res = y - A @ np.linalg.lstsq(A, y, rcond=None)[0]
+                r = float(res @ res)
+                if r < out[0]:
+                    out = (r, w, g)
+        return out
+
+    _, w, g = best(np.linspace(0.1, 4.0, 156) * omega_guess, np.linspace(-5.0, 50.0, 56))
+    dw, dg = 0.025 * omega_guess, 1.0
+    r, w, g = best(np.linspace(w - dw, w + dw, 21), np.linspace(g - dg, g + dg, 21))
+    return {"omega_rad_s": float(w), "decay_per_s": float(g),
+            "explained": float(1.0 - r / float(((y - y.mean()) ** 2).sum()))}
+
+
+def standing_wave(p: SimulationParams, wavelength_cells: int = 40, depth_cells: int = 14,
+                  width_cells: int = 5, amplitude_m_s: float = 0.1, duration_s: float = 1.2,
+                  ranks: int = 1, workdir: Path | None = None) -> dict:
+    """A standing gravity wave on the twin's free surface: the fluid model of `p` (its pair
+    section, the hydrostatic subtraction included where the numerics ask for it, its level at
+    the settled surface) in a box periodic in x (one wavelength, `wavelength_cells` spacings)
+    and y, `depth_cells` spacings deep on a floor of wall particles built by the twin's rules
+    (soft wall and no-slip drag, the hydrodynamic boundary at z = 0, each with the SPH mass of
+    the layer it excludes), its weight along -z.
+
+    The fluid settles (three damped stages of 0.3 s and 0.3 s free, as the twin does), is given
+    the velocity of the linear wave's first mode, u = U (sin kx cosh kz, -cos kx sinh kz) /
+    cosh kH, and runs free. The surface mode <z cos kx> over the fluid oscillates at
+    omega = sqrt(g k tanh kH) (linear theory; the viscous shift (nu k^2 / omega)^2 is 1e-5
+    here) and decays at about 2 nu k^2 from the bulk plus the floor's boundary layer, which at
+    kH > 2 is small; `damped_cosine_fit` reads omega and the decay from the run."""
+    nm, fl = p.numerics, p.fluid
+    s, rc, dt, grav = nm.fluid_spacing_m, nm.wall_cutoff_m, nm.dt_s, fl.gravity_m_s2
+    L, Ly, H = wavelength_cells * s, width_cells * s, depth_cells * s
+    k = 2 * math.pi / L
+    omega_th = math.sqrt(grav * k * math.tanh(k * H))
+    ix, iy, iz = np.meshgrid(np.arange(wavelength_cells), np.arange(width_cells),
+                             np.arange(depth_cells), indexing="ij")
+    fluid = (np.column_stack([ix.ravel(), iy.ravel(), iz.ravel()]) + 0.5) * s
+    wx, wy = np.meshgrid(np.arange(wavelength_cells), np.arange(width_cells), indexing="ij")
+    z_wall = -(rc - 0.5 * s)               # the soft wall keeps fluid centres ~rc above it
+    wall = np.column_stack([(wx.ravel() + 0.5) * s, (wy.ravel() + 0.5) * s,
+                            np.full(wx.size, z_wall)])
+    # the fluid starts compressed by its mean hydrostatic load, g (H / 2) / c0^2
+    fluid_mass = p.numerics.fluid_particle_mass_kg(fl.rho0_kg_m3) * (
+        1.0 + 0.5 * grav * H / nm.c0_m_s ** 2)
+    wall_mass = fl.rho0_kg_m3 * s * s * rc        # as lammps_input.wall_sph_mass: area x rc
+    data = ["standing wave (SI units)", "", f"{len(fluid) + len(wall)} atoms", "4 atom types", "",
+            f"0 {L:.8g} xlo xhi", f"0 {Ly:.8g} ylo yhi",
+            f"{z_wall - rc:.8g} {H + 0.04:.8g} zlo zhi", "", "Masses", "",
+            f"1 {fluid_mass:.8e}"] + [f"{t} {wall_mass:.8e}" for t in (2, 3, 4)]
+    data += ["", "Atoms # sph", ""]
+    atoms = [(1, q) for q in fluid] + [(4, q) for q in wall]
+    data += [f"{i + 1} {t} {fl.rho0_kg_m3} 0.0 1.0 {q[0]:.8f} {q[1]:.8f} {q[2]:.8f}"
+             for i, (t, q) in enumerate(atoms)]
+    stage = int(round(0.3 / dt))
+    every = max(1, int(round(0.005 / dt)))
+    cosh_kH = math.cosh(k * H)
+    lines = ["units si", "atom_style sph", "boundary p p f", "atom_modify map array",
+             "read_data wave.data", "comm_modify vel yes"]
+    lines += lammps_plugin.load_lines() + lammps_input.pair_section(p, H)
+    lines += [lammps_input.neighbor_line(nm), "neigh_modify exclude type 4 4",
+              "group fluid type 1", f"timestep {dt:.10g}", "fix integrate fluid sph",
+              f"fix weight fluid gravity {grav} vector 0 0 -1"]
+    for damping in (200.0, 20.0, 2.0):   # per second, as the twin's settling stages
+        lines += [f"fix settle fluid viscous {damping * fluid_mass:.6e}", f"run {stage}",
+                  "unfix settle"]
+    lines += [f"run {stage}", f"variable k equal {k:.10g}",
+              f"variable ux atom {amplitude_m_s}*sin(v_k*x)*(exp(v_k*z)+exp(-v_k*z))"
+              f"/{2 * cosh_kH:.10g}",
+              f"variable uz atom -{amplitude_m_s}*cos(v_k*x)*(exp(v_k*z)-exp(-v_k*z))"
+              f"/{2 * cosh_kH:.10g}",
+              "velocity fluid set v_ux v_uz NULL", "variable zc atom z*cos(v_k*x)",
+              "compute zc fluid reduce ave v_zc", "compute rho fluid sph/rho/atom",
+              "compute rhomax fluid reduce max c_rho",
+              "thermo_style custom step c_zc c_rhomax", "thermo_modify format float %.10e",
+              f"thermo {every}", "reset_timestep 0", f"run {int(round(duration_s / dt))}"]
+    with tempfile.TemporaryDirectory(dir=workdir) as tmp:
+        (Path(tmp) / "wave.data").write_text("\n".join(data) + "\n")
+        (Path(tmp) / "in.wave").write_text("\n".join(lines) + "\n")
+        proc = subprocess.run(lammps_env.command("in.wave", "none", ranks), cwd=tmp,
+                              capture_output=True, text=True, env=lammps_env.environment(),
+                              timeout=3600)
+    rows, free = [], False
+    for line in proc.stdout.splitlines():
+        parts = line.split()
+        if parts[:1] == ["Step"]:
+            free = "c_zc" in parts
+        elif free and len(parts) == 3:
+            try:
+                rows.append([float(v) for v in parts])
+            except ValueError:
+                pass
+    if proc.returncode != 0 or len(rows) < 20:
+        raise RuntimeError("standing-wave run failed:\n" + proc.stdout[-2000:] + proc.stderr[-2000:])
+    a = np.array(rows)
+    t, mode = a[:, 0] * dt, a[:, 1]
+    fit = damped_cosine_fit(t, mode, omega_th)
+    return {"flow": "standing wave", "fluid": fl.name, "c0_m_s": nm.c0_m_s, "dt_s": dt,
+            "spacing_m": s, "hydrostatic_subtraction": nm.hydrostatic_subtraction,
+            "wavelength_m": L, "depth_m": H, "kH": k * H,
+            "surface_amplitude_m": amplitude_m_s / omega_th * math.tanh(k * H),
+            "omega_theory_rad_s": omega_th, **fit, "omega_ratio": fit["omega_rad_s"] / omega_th,
+            "decay_viscous_per_s": 2.0 * fl.kinematic_viscosity_m2_s * k * k,
+            "mode_first_extreme": float(mode[np.argmax(np.abs(mode))]),
+            "density_max_deviation": float(a[:, 2].max() / fl.rho0_kg_m3 - 1.0),
+            "simulated_s": float(t[-1]), "time_s": t.tolist(), "mode_m": mode.tolist()}
+
 # Morris coefficients at 2 mm spacing and a kernel support of 2.4 spacings (the default until
 # 2026-12-22, where the pipe was verified), measured once by `dcmdt.calibration` (Kolmogorov
 # flow): LOVIS 14.8 -> 26.0 mPa s, HIVIS 50.2 -> 80.6 mPa s. Pinned like the profiles' tables:

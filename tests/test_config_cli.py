@@ -21,6 +21,8 @@ from .conftest import run_cli
     ({"geometry": {"fixed_row_indices": [0, 30]}}, ["geometry.fixed_row_indices", "30", "< particles_per_ring"]),
     ({"numerics": {"consistent": {"kernel": "cubic"}}}, ["numerics.consistent.kernel", "cubic",
                                                         "lucy", "wendland"]),
+    ({"numerics": {"consistent": {"hydrostatic_level": "moving"}}},
+     ["numerics.consistent.hydrostatic_level", "moving", "fixed", "surface"]),
 ])
 def test_invalid_config_names_key_value_and_allowed(overrides, words):
     with pytest.raises(ConfigError) as err:
@@ -43,6 +45,18 @@ def test_plugin_numerics_need_morris_viscosity_and_summation_density(key, value,
     with pytest.raises(ConfigError) as err:
         resolve(cfg)
     for w in words:
+        assert w in str(err.value), (w, str(err.value))
+
+
+def test_a_surface_level_needs_the_hydrostatic_subtraction():
+    """The surface level is the subtraction's level: asked for without the subtraction it
+    stops at the config, naming the key, its value and what is allowed."""
+    cfg = load_config("test", {"numerics": {"consistent": {"hydrostatic_subtraction": False,
+                                                           "hydrostatic_level": "surface"}}})
+    with pytest.raises(ConfigError) as err:
+        resolve(cfg)
+    for w in ("numerics.consistent.hydrostatic_level", "'surface'", "'fixed'",
+              "hydrostatic_subtraction true"):
         assert w in str(err.value), (w, str(err.value))
 
 

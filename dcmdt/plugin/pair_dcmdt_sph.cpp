@@ -44,6 +44,7 @@
 #include "utils.h"
 
 #include <cmath>
+#include <algorithm>
 #include <cstring>
 #include <vector>
 
@@ -78,6 +79,7 @@ class PairDcmdtSph : public dcmdt::PairBase {
     // gather what a pair reads of each particle into one cache line and what it writes into
     // another; the arithmetic and its order are unchanged, so the sums are the same to the bit
     pack(nall);
+    if (surface) surface_levels(nlocal, x, rho, type);
     for (int k = 0; k < nall; k++) {
       In &a = in[k];
       a.x = x[k][0]; a.y = x[k][1]; a.z = x[k][2];
@@ -108,7 +110,14 @@ class PairDcmdtSph : public dcmdt::PairBase {
       const double fi = ai.p;
       if (hydro_p(itype, x[i]) > 0.0) {     // the hydrostatic state's gradient, exactly
         const double w = -imass * rho0[itype] / rhoi;
-        oi.fx += w * g[0]; oi.fy += w * g[1]; oi.fz += w * g[2];
+        if (surface) {                       // with the level's slope along x
+          double lv, slope;
+          level_at(x[i][0], lv, slope);
+          oi.fx += w * (g[0] + slope);
+        } else {
+          oi.fx += w * g[0];
+        }
+        oi.fy += w * g[1]; oi.fz += w * g[2];
       }
       const double *cutsq_i = cutsq[itype];
       const double *cut_i = cut[itype];
@@ -166,13 +175,25 @@ class PairDcmdtSph : public dcmdt::PairBase {
   }
   void settings(int narg, char **arg) override
   {
-    if ((narg != 1 && narg != 6) || (strcmp(arg[0], "lucy") != 0 && strcmp(arg[0], "wendland") != 0)
-        || (narg == 6 && strcmp(arg[1], "hydro") != 0))
-      error->all(FLERR, "pair_style dcmdt/sph lucy|wendland [hydro GX GY GZ C]");
+    if ((narg != 1 && narg != 6 && narg != 10)
+        || (strcmp(arg[0], "lucy") != 0 && strcmp(arg[0], "wendland") != 0)
+        || (narg >= 6 && strcmp(arg[1], "hydro") != 0)
+        || (narg == 10 && strcmp(arg[6], "surface") != 0))
+      error->all(FLERR, "pair_style dcmdt/sph lucy|wendland "
+                 "[hydro GX GY GZ C [surface BIN LAYER OFFSET]]");
     wendland = strcmp(arg[0], "wendland") == 0;
-    hydro = narg == 6;
+    hydro = narg >= 6;
     for (int k = 0; k < 3; k++) g[k] = hydro ? utils::numeric(FLERR, arg[2 + k], false, lmp) : 0.0;
     level = hydro ? utils::numeric(FLERR, arg[5], false, lmp) : 0.0;
+    surface = narg == 10;
+    if (surface) {
+      const double gn = sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+      bin = utils::numeric(FLERR, arg[7], false, lmp);
+      layer = utils::numeric(FLERR, arg[8], false, lmp) * gn;
+      offset = utils::numeric(FLERR, arg[9], false, lmp) * gn;
+      if (bin <= 0.0 || layer <= 0.0 || gn == 0.0)
+        error->all(FLERR, "pair_style dcmdt/sph: surface needs BIN > 0, LAYER > 0 and gravity");
+    }
   }
   void coeff(int narg, char **arg) override
   {
@@ -206,14 +227,90 @@ class PairDcmdtSph : public dcmdt::PairBase {
     return cut[i][j];
   }
  private:
-  int wendland = 0, hydro = 0;
+  int wendland = 0, hydro = 0, surface = 0;
   double g[3] = {0.0, 0.0, 0.0}, level = 0.0;
+  // `surface BIN LAYER OFFSET`: the level follows the fluid's own free surface along x. The
+  // axis is cut into bins of about BIN (a whole number of them across a periodic box); in each
+  // bin the top of the fluid is the mean height (along -g) of the fluid particles within LAYER
+  // of the bin's highest one (only particles whose summation density is at least 0.7 rho0
+  // count: a detached drop's is far less), and the level lies OFFSET above it; between bin
+  // centres it is interpolated linearly (wrapping across a periodic x), its slope along x
+  // entering the exact gradient. A bin without fluid has no level (p_h = 0 there); next to
+  // one the level is its own bin's, without slope. The same table on every rank (sums and
+  // maxima over the ranks), rebuilt at every force evaluation.
+  double bin = 0.0, layer = 0.0, offset = 0.0, xlo = 0.0;
+  int nbins = 0, xperiodic = 0;
+  std::vector<double> work, top, table;
+  static constexpr double EMPTY = -HUGE_VAL;
+  int bin_of(double xx) const
+  {
+    int b = (int) floor((xx - xlo) / bin);
+    if (xperiodic) return ((b % nbins) + nbins) % nbins;
+    return b < 0 ? 0 : (b >= nbins ? nbins - 1 : b);
+  }
+  void surface_levels(int nlocal, double **x, const double *rho, const int *type)
+  {
+    xlo = domain->boxlo[0];
+    xperiodic = domain->xperiodic;
+    const double span = domain->boxhi[0] - xlo;
+    nbins = xperiodic ? (int) std::max(1.0, floor(span / bin + 0.5)) : (int) ceil(span / bin);
+    if (xperiodic) bin = span / nbins;
+    work.assign(nbins, EMPTY);
+    top.assign(nbins, EMPTY);
+    for (int k = 0; k < nlocal; k++) {
+      const int t = type[k];
+      if (rho0[t] == 0.0 || rho[k] < 0.7 * rho0[t]) continue;
+      const int b = bin_of(x[k][0]);
+      const double q = -(g[0] * x[k][0] + g[1] * x[k][1] + g[2] * x[k][2]);
+      if (q > work[b]) work[b] = q;
+    }
+    MPI_Allreduce(work.data(), top.data(), nbins, MPI_DOUBLE, MPI_MAX, world);
+    work.assign(2 * nbins, 0.0);
+    for (int k = 0; k < nlocal; k++) {
+      const int t = type[k];
+      if (rho0[t] == 0.0 || rho[k] < 0.7 * rho0[t]) continue;
+      const int b = bin_of(x[k][0]);
+      const double q = -(g[0] * x[k][0] + g[1] * x[k][1] + g[2] * x[k][2]);
+      if (q >= top[b] - layer) { work[b] += q; work[nbins + b] += 1.0; }
+    }
+    table.assign(2 * nbins, 0.0);
+    MPI_Allreduce(work.data(), table.data(), 2 * nbins, MPI_DOUBLE, MPI_SUM, world);
+    for (int b = 0; b < nbins; b++)
+      table[b] = table[nbins + b] > 0.0 ? table[b] / table[nbins + b] + offset : EMPTY;
+    table.resize(nbins);
+  }
+  // the level (times |g|) at axial position xx, and its slope along x
+  void level_at(double xx, double &lv, double &slope) const
+  {
+    const double u = (xx - xlo) / bin - 0.5;
+    int b = (int) floor(u);
+    const double f = u - b;
+    int c = b + 1;
+    if (xperiodic) {
+      b = ((b % nbins) + nbins) % nbins;
+      c = ((c % nbins) + nbins) % nbins;
+    } else if (b < 0 || c >= nbins) {   // beyond the outer bin centres: that bin's level
+      lv = table[b < 0 ? 0 : nbins - 1]; slope = 0.0;
+      return;
+    }
+    if (table[b] == EMPTY || table[c] == EMPTY) {
+      lv = table[bin_of(xx)]; slope = 0.0;
+      return;
+    }
+    lv = table[b] + f * (table[c] - table[b]);
+    slope = (table[c] - table[b]) / bin;
+  }
   // the hydrostatic state's pressure at x: rho0 |g| depth below the level, 0 above it and
   // without `hydro`
   double hydro_p(int t, const double *xp) const
   {
     if (!hydro) return 0.0;
-    const double ph = rho0[t] * (g[0] * xp[0] + g[1] * xp[1] + g[2] * xp[2] + level);
+    double lv = level, slope;
+    if (surface) {
+      level_at(xp[0], lv, slope);
+      if (lv == EMPTY) return 0.0;
+    }
+    const double ph = rho0[t] * (g[0] * xp[0] + g[1] * xp[1] + g[2] * xp[2] + lv);
     return ph > 0.0 ? ph : 0.0;
   }
   double **cut = nullptr, **viscosity = nullptr;
