@@ -1,6 +1,8 @@
 """A standing gravity wave on the twin's free surface (dcmdt.verification.standing_wave): its
-frequency against linear theory, omega = sqrt(g k tanh kH), and its decay, for the default
-numerics and the scheme without the hydrostatic subtraction, at each c0 asked for. Prints JSON.
+frequency against linear theory, omega = sqrt(g k tanh kH), and its decay, for three schemes at
+each c0 asked for: the default (the hydrostatic subtraction with its fixed level), `stock`
+(without the subtraction, the default until 2026-12-22) and `surface` (the subtraction with
+numerics.consistent.hydrostatic_level: surface). Prints JSON; each case's fitted series too.
 
     python benchmarks/standing_wave.py                        # paper's 2.35 mm, c0 = 5 and 10
     python benchmarks/standing_wave.py --profile quick --c0 5 --wavelength-cells 24 --depth-cells 8
@@ -40,16 +42,18 @@ def main() -> None:
         ap.error(f"argument --c0 has value {args.c0!r}; allowed: comma-separated numbers (m/s)")
     if any(c <= 0 for c in c0s):
         ap.error(f"argument --c0 has value {args.c0!r}; allowed: positive values (m/s)")
-    cases = [(c0, sub) for c0 in c0s for sub in (True, False)]
+    schemes = {"default": {}, "stock": {"hydrostatic_subtraction": False},
+               "surface": {"hydrostatic_level": "surface"}}
+    cases = [(c0, name) for c0 in c0s for name in schemes]
 
     def one(case):
-        c0, sub = case
+        c0, name = case
         cfg = with_sets({"run": {"fluid": args.fluid, "numerics": "consistent"},
-                         "numerics": {"consistent": {"c0_m_s": c0,
-                                                     "hydrostatic_subtraction": sub}}}, args.set)
+                         "numerics": {"consistent": {"c0_m_s": c0, **schemes[name]}}}, args.set)
         p = resolve(load_config(args.profile, cfg))
-        return standing_wave(p, args.wavelength_cells, args.depth_cells,
-                             amplitude_m_s=args.amplitude, duration_s=args.duration)
+        return {"scheme": name, **standing_wave(p, args.wavelength_cells, args.depth_cells,
+                                                amplitude_m_s=args.amplitude,
+                                                duration_s=args.duration)}
 
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
         rows = list(pool.map(one, cases))

@@ -66,6 +66,17 @@ DEVIATIONS = [
      "doubling c0 makes the fluid act several times as viscous, so it tests no single fluid "
      "there (the wall shear moved by up to 25 %, the velocity peaks <= 9.5 %). c0 = 10 m/s "
      "costs 1.7x per run (benchmarks/numerics_study.py; docs/engine.md 6c, 6e)."),
+    ("Free surface", "The hydrostatic subtraction's level is the fluid's initial free surface: "
+     "a trough below it keeps the weight of the fluid that has left it, and gravity does not "
+     "lift it back. A standing gravity wave at the paper's 2.35 mm creeps instead of "
+     "oscillating (0.45-0.57x the frequency of linear theory, 30x the viscous decay); without "
+     "the subtraction it runs 1.25-1.27x too fast. The option "
+     "numerics.consistent.hydrostatic_level: surface (the level follows the fluid's own "
+     "surface) gives 1.02-1.03x and, in one paper-resolution run, moves segment 6's backflow "
+     "peak from -2.5 to -1.0 cm/s and the bottom-wall shear rates by 1.1-4.3x, but settles the "
+     "fluid 10-15 % smaller in volume; not yet the default. The twin's free-surface dynamics "
+     "are the largest known error of its flow (benchmarks/standing_wave.py; docs/engine.md "
+     "section 7)."),
     ("Shear-rate gradient", "Scanner shear rates use central differences over 2L (correct); the "
      "paper's eqs. 16-17 divide by L, doubling them (`shear_convention: paper`). At 1.1 mm voxels "
      "the bottom-wall value reads 28 % below the true wall shear of a Poiseuille flow "
