@@ -233,9 +233,9 @@ class PairDcmdtSph : public dcmdt::PairBase {
   // axis is cut into bins of about BIN (a whole number of them across a periodic box); in each
   // bin the top of the fluid is the mean height (along -g) of the fluid particles within LAYER
   // of the bin's highest one (only particles whose summation density is at least 0.7 rho0
-  // count: a detached drop's is far less), and the level lies OFFSET above it; between bin
-  // centres it is interpolated linearly (wrapping across a periodic x), its slope along x
-  // entering the exact gradient. A bin without fluid has no level (p_h = 0 there); next to
+  // count: a detached drop's is far less), and the level lies OFFSET above it (below it when
+  // OFFSET < 0); between bin centres it is interpolated linearly (wrapping across a periodic
+  // x), its slope along x entering the exact gradient. A bin without fluid has no level (p_h = 0 there); next to
   // one the level is its own bin's, without slope. The same table on every rank (sums and
   // maxima over the ranks), rebuilt at every force evaluation.
   double bin = 0.0, layer = 0.0, offset = 0.0, xlo = 0.0;
