@@ -271,7 +271,6 @@ def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings:
             "assigned_viscosity_pa_s": eta_bins}
 
 
-
 def damped_cosine_fit(t: np.ndarray, y: np.ndarray, omega_guess: float) -> dict:
     """Least-squares fit of y = e^(-g t) (a cos(w t) + b sin(w t)) + c: the angular frequency w,
     the decay rate g (negative: growing) and the fraction of y's variance the fit explains.
@@ -303,11 +302,12 @@ def standing_wave(p: SimulationParams, wavelength_cells: int = 40, depth_cells: 
                   width_cells: int = 5, amplitude_m_s: float = 0.1, duration_s: float = 1.2,
                   ranks: int = 1, workdir: Path | None = None) -> dict:
     """A standing gravity wave on the twin's free surface: the fluid model of `p` (its pair
-    section, the hydrostatic subtraction included where the numerics ask for it, its level at
-    the settled surface) in a box periodic in x (one wavelength, `wavelength_cells` spacings)
-    and y, `depth_cells` spacings deep on a floor of wall particles built by the twin's rules
-    (soft wall and no-slip drag, the hydrodynamic boundary at z = 0, each with the SPH mass of
-    the layer it excludes), its weight along -z.
+    section, the hydrostatic subtraction included where the numerics ask for it, its fixed
+    level at the initial free surface, the lattice's top plus half a spacing, as the twin's)
+    in a box periodic in x (one wavelength, `wavelength_cells` spacings) and y, `depth_cells`
+    spacings deep on a floor of wall particles at the fluid's spacing built by the twin's
+    rules (soft wall and no-slip drag, the hydrodynamic boundary at z = 0, each with the SPH
+    mass of the layer it excludes), its weight along -z.
 
     The fluid settles (three damped stages of 0.3 s and 0.3 s free, as the twin does), is given
     the velocity of the linear wave's first mode, u = U (sin kx cosh kz, -cos kx sinh kz) /
@@ -388,9 +388,10 @@ def standing_wave(p: SimulationParams, wavelength_cells: int = 40, depth_cells: 
             "surface_amplitude_m": amplitude_m_s / omega_th * math.tanh(k * H),
             "omega_theory_rad_s": omega_th, **fit, "omega_ratio": fit["omega_rad_s"] / omega_th,
             "decay_viscous_per_s": 2.0 * fl.kinematic_viscosity_m2_s * k * k,
-            "mode_first_extreme": float(mode[np.argmax(np.abs(mode))]),
+            "mode_largest_m": float(mode[np.argmax(np.abs(mode))]),
             "density_max_deviation": float(a[:, 2].max() / fl.rho0_kg_m3 - 1.0),
             "simulated_s": float(t[-1]), "time_s": t.tolist(), "mode_m": mode.tolist()}
+
 
 # Morris coefficients at 2 mm spacing and a kernel support of 2.4 spacings (the default until
 # 2026-12-22, where the pipe was verified), measured once by `dcmdt.calibration` (Kolmogorov
