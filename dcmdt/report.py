@@ -66,9 +66,9 @@ DEVIATIONS = [
      "doubling c0 makes the fluid act several times as viscous, so it tests no single fluid "
      "there (the wall shear moved by up to 25 %, the velocity peaks <= 9.5 %). c0 = 10 m/s "
      "costs 1.7x per run (benchmarks/numerics_study.py; docs/engine.md 6c, 6e). The c0 "
-     "dependence is the free surface's (below): with the surface level, single runs at the "
-     "paper's resolution move the velocity peaks by <= 4.7 % and the contraction-mean wall "
-     "shear by <= 5.7 % on doubling c0."),
+     "dependence is the free surface's (below): with the surface level, 3-seed ensembles at "
+     "the paper's resolution move every figure by <= 3.3 % on doubling c0 but segment 6's "
+     "contraction-mean wall shear (-7.8 %, 1.8 standard errors)."),
     ("Free surface", "The hydrostatic subtraction's level is the fluid's initial free surface: "
      "a trough below it keeps the weight of the fluid that has left it, and gravity does not "
      "lift it back. A standing gravity wave at the paper's 2.35 mm creeps instead of "
