@@ -77,7 +77,8 @@ DEVIATIONS = [
      "numerics.consistent.hydrostatic_level: surface (the level follows the fluid's own "
      "surface) gives 1.02-1.03x and, in one paper-resolution run, moves segment 6's backflow "
      "peak from -2.5 to -1.0 cm/s and the bottom-wall shear rates by 1.1-4.3x, but settles the "
-     "fluid 10-15 % smaller in volume; not yet the default. The twin's free-surface dynamics "
+     "fluid 11 % smaller in wetted cross-section; not yet the default. The twin's "
+     "free-surface dynamics "
      "are the largest known error of its flow (benchmarks/standing_wave.py; docs/engine.md "
      "section 7)."),
     ("Shear-rate gradient", "Scanner shear rates use central differences over 2L (correct); the "
