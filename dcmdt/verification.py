@@ -358,8 +358,8 @@ def standing_wave(p: SimulationParams, wavelength_cells: int = 40, depth_cells: 
               f"/{2 * cosh_kH:.10g}",
               "velocity fluid set v_ux v_uz NULL", "variable zc atom z*cos(v_k*x)",
               "compute zc fluid reduce ave v_zc", "compute rho fluid sph/rho/atom",
-              "compute rhomax fluid reduce max c_rho",
-              "thermo_style custom step c_zc c_rhomax", "thermo_modify format float %.10e",
+              "compute rhomax fluid reduce max c_rho", "compute zmean fluid reduce ave z",
+              "thermo_style custom step c_zc c_rhomax c_zmean", "thermo_modify format float %.10e",
               f"thermo {every}", "reset_timestep 0", f"run {int(round(duration_s / dt))}"]
     with tempfile.TemporaryDirectory(dir=workdir) as tmp:
         (Path(tmp) / "wave.data").write_text("\n".join(data) + "\n")
@@ -372,7 +372,7 @@ def standing_wave(p: SimulationParams, wavelength_cells: int = 40, depth_cells: 
         parts = line.split()
         if parts[:1] == ["Step"]:
             free = "c_zc" in parts
-        elif free and len(parts) == 3:
+        elif free and len(parts) == 4:
             try:
                 rows.append([float(v) for v in parts])
             except ValueError:
@@ -390,6 +390,8 @@ def standing_wave(p: SimulationParams, wavelength_cells: int = 40, depth_cells: 
             "decay_viscous_per_s": 2.0 * fl.kinematic_viscosity_m2_s * k * k,
             "mode_largest_m": float(mode[np.argmax(np.abs(mode))]),
             "density_max_deviation": float(a[:, 2].max() / fl.rho0_kg_m3 - 1.0),
+            # the settled column's mean height (a lattice column's: depth_cells / 2)
+            "settled_mean_height_over_spacing": float(a[0, 3] / s),
             "simulated_s": float(t[-1]), "time_s": t.tolist(), "mode_m": mode.tolist()}
 
 
