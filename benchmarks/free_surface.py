@@ -26,8 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from dcmdt import trajectory  # noqa: E402
-from dcmdt.analysis import complete_run  # noqa: E402
-from dcmdt.config import ConfigError  # noqa: E402
+from dcmdt.analysis import complete_runs_from_argv  # noqa: E402
 
 
 def tops(position_m: np.ndarray, edges: np.ndarray, layer_m: float) -> np.ndarray:
@@ -82,14 +81,7 @@ def surface(run_dir: Path) -> dict:
 
 
 def main() -> None:
-    runs = [Path(a) for a in sys.argv[1:]]
-    if not runs:
-        sys.exit(__doc__)
-    try:                                # every run checked before the first is read
-        for r in runs:
-            complete_run(r, argument="RUN_DIR")
-    except ConfigError as exc:
-        sys.exit(f"free_surface: {exc}")
+    runs = complete_runs_from_argv(sys.argv[1:], "free_surface", __doc__)
     print(json.dumps({"benchmark": "free_surface", "runs": [surface(r) for r in runs]},
                      indent=2))
 

@@ -25,8 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from dcmdt import trajectory  # noqa: E402
-from dcmdt.analysis import complete_run  # noqa: E402
-from dcmdt.config import ConfigError  # noqa: E402
+from dcmdt.analysis import complete_runs_from_argv  # noqa: E402
 from dcmdt.metrics import TwinMetrics, smoothed  # noqa: E402
 from dcmdt.motility import schedule_for  # noqa: E402
 
@@ -69,14 +68,7 @@ def budget(run_dir: Path) -> dict:
 
 
 def main() -> None:
-    runs = [Path(a) for a in sys.argv[1:]]
-    if not runs:
-        sys.exit(__doc__)
-    try:                                # every run checked before the first is read
-        for r in runs:
-            complete_run(r, argument="RUN_DIR")
-    except ConfigError as exc:
-        sys.exit(f"volume_budget: {exc}")
+    runs = complete_runs_from_argv(sys.argv[1:], "volume_budget", __doc__)
     rows = []
     for r in runs:
         rows.append(budget(r))

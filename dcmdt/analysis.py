@@ -40,6 +40,21 @@ def complete_run(run_dir: Path, argument: str = "--run") -> dict:
     return meta
 
 
+def complete_runs_from_argv(argv: list[str], program: str, usage: str) -> list[Path]:
+    """The run directories a benchmark is given on its command line (`usage` where none is),
+    every one checked by `complete_run` before the first is read: the process stops with
+    `program`'s name and complete_run's message at the first that is no complete run."""
+    runs = [Path(a) for a in argv]
+    if not runs:
+        sys.exit(usage)
+    try:
+        for r in runs:
+            complete_run(r, argument="RUN_DIR")
+    except ConfigError as exc:
+        sys.exit(f"{program}: {exc}")
+    return runs
+
+
 def _protocol(args, meta: dict) -> observation.Protocol:
     """The scanner of `observe` / `metrics --run` from the command line (seed: the run's)."""
     seed = args.seed if getattr(args, "seed", None) is not None else int(meta.get("seed") or 0)
