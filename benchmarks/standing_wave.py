@@ -19,7 +19,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from dcmdt.config import load_config, resolve, with_sets  # noqa: E402
+from dcmdt.config import ConfigError, load_config, resolve, with_sets  # noqa: E402
 from dcmdt.verification import standing_wave  # noqa: E402
 
 
@@ -44,13 +44,18 @@ def main() -> None:
         ap.error(f"argument --c0 has value {args.c0!r}; allowed: positive values (m/s)")
     schemes = {"default": {}, "stock": {"hydrostatic_subtraction": False},
                "surface": {"hydrostatic_level": "surface"}}
-    cases = [(c0, name) for c0 in c0s for name in schemes]
+    cases = []
+    try:                    # every case's config checked before the first run starts
+        for c0 in c0s:
+            for name, keys in schemes.items():
+                cfg = with_sets({"run": {"fluid": args.fluid, "numerics": "consistent"},
+                                 "numerics": {"consistent": {"c0_m_s": c0, **keys}}}, args.set)
+                cases.append((name, resolve(load_config(args.profile, cfg))))
+    except ConfigError as exc:
+        ap.error(str(exc))
 
     def one(case):
-        c0, name = case
-        cfg = with_sets({"run": {"fluid": args.fluid, "numerics": "consistent"},
-                         "numerics": {"consistent": {"c0_m_s": c0, **schemes[name]}}}, args.set)
-        p = resolve(load_config(args.profile, cfg))
+        name, p = case
         return {"scheme": name, **standing_wave(p, args.wavelength_cells, args.depth_cells,
                                                 amplitude_m_s=args.amplitude,
                                                 duration_s=args.duration)}
