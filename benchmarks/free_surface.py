@@ -1,14 +1,16 @@
 """The free surface of complete runs (docs/engine.md 7, "A free surface below the level has no
-weight"): where the fluid's top sits at rest and how far it falls and rises during the wave,
-and the fluid's number density by height at the wave's start.
+weight"): where the fluid's top sits at rest, how far it falls and rises during the wave, and
+how it fills the lumen's cross-section at the wave's start.
 
 The lumen (from the caecum cap to the flexure's weir) is cut into bins of 4 fluid spacings
 along the axis. In each bin the top of the fluid is the mean height of the particles within
 one spacing of its highest one (frames at the run's output interval). Per run: the top at rest
 (the wave's first frame, averaged over the bins past the first, the caecum cap's), and the
 lowest and highest change of any such bin's top over the wave; the lumen's fluid's mean height
-at the wave's start and the cross-section a uniform fill of the lumen's circle with that mean
-height would wet (the same mass in a smaller one is a more compacted fluid).
+at the wave's start, and how far the fluid stands off the lumen's side wall there, by height
+(`side_standoff`; its mean over the bands above the fluid's mean height and over those below:
+a free surface under tension pulls the fluid's upper part off the wall, and the same mass then
+stands taller; the lattice's layers put about 1-2 mm into any band's figure at 2.35 mm).
 
     python benchmarks/free_surface.py RUN_DIR [RUN_DIR ...]
 
@@ -40,18 +42,29 @@ def tops(position_m: np.ndarray, edges: np.ndarray, layer_m: float) -> np.ndarra
     return out
 
 
-def wetted_area(mean_height_m: float, R: float) -> float:
-    """The cross-section of a circle of radius R filled uniformly to the level whose fluid has
-    this mean height (bisection on the level; the haustra and the weir are left out)."""
-    z = np.linspace(-R, R, 4001)
-    width = 2.0 * np.sqrt(np.maximum(R * R - z * z, 0.0))
-    area = np.concatenate([[0.0], np.cumsum(0.5 * (width[1:] + width[:-1]) * np.diff(z))])
-    moment = np.concatenate([[0.0], np.cumsum(0.5 * (width[1:] * z[1:] + width[:-1] * z[:-1])
-                                              * np.diff(z))])
-    with np.errstate(invalid="ignore", divide="ignore"):
-        centroid = moment / area
-    k = int(np.clip(np.searchsorted(centroid[1:], mean_height_m) + 1, 1, len(z) - 1))
-    return float(area[k])
+def side_standoff(position_m: np.ndarray, edges: np.ndarray, s: float, R: float,
+                  z_top: float) -> tuple[np.ndarray, np.ndarray]:
+    """How far the fluid stands off the lumen's side wall, by height: bands of one spacing from
+    the lumen's floor up to the top layer; in each axial bin and band, the lumen circle's
+    half-width at the band's edge nearer the axis minus the fluid's half-width there (the mean
+    of its largest y and of minus its smallest); the mean over the bins holding particles in
+    the band. Returns the bands' centres and their standoffs (m); a negative standoff is fluid
+    reaching past R (the wall's soft layer)."""
+    x, y, z = position_m.T
+    bands = np.arange(-R, z_top + 0.5 * s, s)
+    centres, standoff = [], []
+    for z0, z1 in zip(bands[:-1], bands[1:]):
+        edge = 0.0 if z0 < 0.0 < z1 else min(z0 * z0, z1 * z1)
+        circle = np.sqrt(max(R * R - edge, 0.0))
+        gaps = []
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            yy = y[(x >= lo) & (x < hi) & (z >= z0) & (z < z1)]
+            if yy.size >= 2:
+                gaps.append(circle - 0.5 * (yy.max() - yy.min()))
+        if gaps:
+            centres.append(0.5 * (z0 + z1))
+            standoff.append(float(np.mean(gaps)))
+    return np.array(centres), np.array(standoff)
 
 
 def surface(run_dir: Path) -> dict:
@@ -70,13 +83,18 @@ def surface(run_dir: Path) -> dict:
     z_top = float(np.nanmean(top[0, 1:]))
     lumen = first.position_m[:, 0] < weir
     mean_z = float(first.position_m[lumen, 2].mean())
+    band_z, gap = side_standoff(first.position_m[lumen], edges[1:], s, R, z_top)
+    upper = band_z > mean_z
     return {"run": str(run_dir), "c0_m_s": p.numerics.c0_m_s,
             "hydrostatic_level": p.numerics.hydrostatic_level, "seed": p.run.seed,
             "top_at_rest_mm": round(z_top * 1e3, 2),
             "top_lowest_change_mm": round(float(np.nanmin(change)) * 1e3, 2),
             "top_highest_change_mm": round(float(np.nanmax(change)) * 1e3, 2),
             "fluid_mean_height_mm": round(mean_z * 1e3, 2),
-            "wetted_area_equivalent_mm2": round(wetted_area(mean_z, R) * 1e6, 1),
+            "side_standoff_upper_mm": round(float(gap[upper].mean()) * 1e3, 2),
+            "side_standoff_lower_mm": round(float(gap[~upper].mean()) * 1e3, 2),
+            "side_standoff_by_height_mm": {f"{zc * 1e3:.1f}": round(float(g) * 1e3, 2)
+                                           for zc, g in zip(band_z, gap)},
             "max_density_deviation": meta.get("max_density_deviation")}
 
 

@@ -129,8 +129,11 @@ SURFACE_LAYER_OVER_SPACING = 0.5
 SURFACE_OFFSET_OVER_SPACING = -0.5
 
 
-def pair_section(p: SimulationParams, level_m: float | None = None) -> list[str]:
+def pair_section(p: SimulationParams, level_m: float | None = None,
+                 surface_break_m: float | None = None) -> list[str]:
     """pair_style and pair_coeff lines of the fluid model (shared with dcmdt.verification).
+    With the level following the surface, `surface_break_m` is an axial position the level is
+    never interpolated across (the DCM's flexure weir: the lumen's and the tank's surfaces).
     With shear-thinning rheology every viscosity class is a fluid type; a pair of classes
     interacts with the harmonic mean of their coefficients, and the wall's no-slip drag
     follows the class's viscosity."""
@@ -154,10 +157,12 @@ def pair_section(p: SimulationParams, level_m: float | None = None) -> list[str]
         if n.hydrostatic_level == "surface":
             # the level found from the fluid itself: bins of SURFACE_BIN_OVER_SPACING spacings
             # along the axis, the mean height of each bin's top layer (within half a spacing
-            # of its highest particle), the surface half a spacing above those centres
+            # of its highest particle), the level half a spacing below those centres
             s = n.fluid_spacing_m
             hydro += (f" surface {SURFACE_BIN_OVER_SPACING * s:.9g} {SURFACE_LAYER_OVER_SPACING * s:.9g}"
                       f" {SURFACE_OFFSET_OVER_SPACING * s:.9g}")
+            if surface_break_m is not None:
+                hydro += f" break {surface_break_m:.9g}"
     if n.kernel != "lucy" or n.hydrostatic_subtraction:  # config.resolve: Morris, summation
         lammps_plugin.require(n.kernel, n.hydrostatic_subtraction)
         rhosum, sph_style = lammps_plugin.DENSITY, lammps_plugin.MOMENTUM
@@ -328,7 +333,7 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
           f"bond_coeff {geo.BOND_AXIAL} {m.k_bond_n_m / 2:.6g} "
           f"{particles.bond_length_m[geo.BOND_AXIAL]:.7g}",
           "special_bonds lj/coul 1.0 1.0 1.0"]
-    L += pair_section(p, particles.fluid_level_z_m)
+    L += pair_section(p, particles.fluid_level_z_m, p.geometry.weir_x_m)
     L += [neighbor_line(n),
           "neigh_modify every 1 delay 0 check yes exclude type 2 2 exclude type 2 3 "
           "exclude type 2 4 exclude type 3 3 exclude type 3 4 exclude type 4 4",

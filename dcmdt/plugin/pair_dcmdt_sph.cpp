@@ -175,17 +175,20 @@ class PairDcmdtSph : public dcmdt::PairBase {
   }
   void settings(int narg, char **arg) override
   {
-    if ((narg != 1 && narg != 6 && narg != 10)
+    if ((narg != 1 && narg != 6 && narg != 10 && narg != 12)
         || (strcmp(arg[0], "lucy") != 0 && strcmp(arg[0], "wendland") != 0)
         || (narg >= 6 && strcmp(arg[1], "hydro") != 0)
-        || (narg == 10 && strcmp(arg[6], "surface") != 0))
+        || (narg >= 10 && strcmp(arg[6], "surface") != 0)
+        || (narg == 12 && strcmp(arg[10], "break") != 0))
       error->all(FLERR, "pair_style dcmdt/sph lucy|wendland "
-                 "[hydro GX GY GZ C [surface BIN LAYER OFFSET]]");
+                 "[hydro GX GY GZ C [surface BIN LAYER OFFSET [break X]]]");
     wendland = strcmp(arg[0], "wendland") == 0;
     hydro = narg >= 6;
     for (int k = 0; k < 3; k++) g[k] = hydro ? utils::numeric(FLERR, arg[2 + k], false, lmp) : 0.0;
     level = hydro ? utils::numeric(FLERR, arg[5], false, lmp) : 0.0;
-    surface = narg == 10;
+    surface = narg >= 10;
+    has_break = narg == 12;
+    if (has_break) xbreak = utils::numeric(FLERR, arg[11], false, lmp);
     if (surface) {
       const double gn = sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
       bin = utils::numeric(FLERR, arg[7], false, lmp);
@@ -193,6 +196,7 @@ class PairDcmdtSph : public dcmdt::PairBase {
       offset = utils::numeric(FLERR, arg[9], false, lmp) * gn;
       if (bin <= 0.0 || layer <= 0.0 || gn == 0.0)
         error->all(FLERR, "pair_style dcmdt/sph: surface needs BIN > 0, LAYER > 0 and gravity");
+      bin_request = bin;
     }
   }
   void coeff(int narg, char **arg) override
@@ -235,11 +239,14 @@ class PairDcmdtSph : public dcmdt::PairBase {
   // of the bin's highest one (only particles whose summation density is at least 0.7 rho0
   // count: a detached drop's is far less), and the level lies OFFSET above it (below it when
   // OFFSET < 0); between bin centres it is interpolated linearly (wrapping across a periodic
-  // x), its slope along x entering the exact gradient. A bin without fluid has no level (p_h = 0 there); next to
-  // one the level is its own bin's, without slope. The same table on every rank (sums and
-  // maxima over the ranks), rebuilt at every force evaluation.
-  double bin = 0.0, layer = 0.0, offset = 0.0, xlo = 0.0;
-  int nbins = 0, xperiodic = 0;
+  // x), its slope along x entering the exact gradient. A bin without fluid has no level (p_h = 0
+  // there); next to one the level is its own bin's, without slope. `break X` (a non-periodic x
+  // only): a bin edge falls at X and the level is not interpolated across it, so fluid on one
+  // side (the drain tank beyond the flexure's weir) never takes the other side's level (the
+  // lumen's). The same table on every rank (sums and maxima over the ranks), rebuilt at every
+  // force evaluation.
+  double bin = 0.0, bin_request = 0.0, layer = 0.0, offset = 0.0, xlo = 0.0, xbreak = 0.0;
+  int nbins = 0, xperiodic = 0, has_break = 0, kbreak = 0;
   std::vector<double> work, top, table;
   static constexpr double EMPTY = -HUGE_VAL;
   int bin_of(double xx) const
@@ -252,9 +259,17 @@ class PairDcmdtSph : public dcmdt::PairBase {
   {
     xlo = domain->boxlo[0];
     xperiodic = domain->xperiodic;
+    bin = bin_request;
+    if (has_break && xperiodic)
+      error->all(FLERR, "pair_style dcmdt/sph: surface ... break needs a non-periodic x");
+    if (has_break) {                     // whole bins from the break down to below the box
+      kbreak = (int) std::max(0.0, ceil((xbreak - xlo) / bin));
+      xlo = xbreak - kbreak * bin;
+    }
     const double span = domain->boxhi[0] - xlo;
     nbins = xperiodic ? (int) std::max(1.0, floor(span / bin + 0.5)) : (int) ceil(span / bin);
     if (xperiodic) bin = span / nbins;
+    if (!has_break) kbreak = -1;
     work.assign(nbins, EMPTY);
     top.assign(nbins, EMPTY);
     for (int k = 0; k < nlocal; k++) {
@@ -291,6 +306,9 @@ class PairDcmdtSph : public dcmdt::PairBase {
       c = ((c % nbins) + nbins) % nbins;
     } else if (b < 0 || c >= nbins) {   // beyond the outer bin centres: that bin's level
       lv = table[b < 0 ? 0 : nbins - 1]; slope = 0.0;
+      return;
+    } else if (c == kbreak) {            // the break between the two centres: own bin's level
+      lv = table[bin_of(xx)]; slope = 0.0;
       return;
     }
     if (table[b] == EMPTY || table[c] == EMPTY) {
