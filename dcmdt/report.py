@@ -76,11 +76,12 @@ DEVIATIONS = [
      "the subtraction it runs 1.25-1.27x too fast. The option "
      "numerics.consistent.hydrostatic_level: surface (the level follows the fluid's own "
      "surface) gives 1.02-1.03x and, in one paper-resolution run, moves segment 6's backflow "
-     "peak from -2.5 to -1.0 cm/s and the bottom-wall shear rates by 1.1-4.3x, but settles the "
-     "fluid 11 % smaller in wetted cross-section; not yet the default. The twin's "
-     "free-surface dynamics "
-     "are the largest known error of its flow (benchmarks/standing_wave.py; docs/engine.md "
-     "section 7)."),
+     "peak from -2.5 to -1.0 cm/s and the bottom-wall shear rates by 1.1-4.3x. Below the "
+     "fixed level the settled fluid is weightless at zero pressure and its upper half stands "
+     "about 3 mm off the lumen's side walls; with the surface level it fills the lumen's width. "
+     "Not yet the default. The twin's free-surface dynamics "
+     "are the largest known error of its flow (benchmarks/standing_wave.py, "
+     "benchmarks/free_surface.py; docs/engine.md section 7)."),
     ("Shear-rate gradient", "Scanner shear rates use central differences over 2L (correct); the "
      "paper's eqs. 16-17 divide by L, doubling them (`shear_convention: paper`). At 1.1 mm voxels "
      "the bottom-wall value reads 28 % below the true wall shear of a Poiseuille flow "
