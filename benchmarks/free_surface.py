@@ -10,7 +10,8 @@ lowest and highest change of any such bin's top over the wave; the lumen's fluid
 at the wave's start, and how far the fluid stands off the lumen's side wall there, by height
 (`side_standoff`; its mean over the bands above the fluid's mean height and over those below:
 a free surface under tension pulls the fluid's upper part off the wall, and the same mass then
-stands taller; the lattice's layers put about 1-2 mm into any band's figure at 2.35 mm).
+stands taller; the lattice's layers put about 1-2 mm into any band's figure at 2.35 mm), and
+the pair forces' pressure p - p_h by layer from the top (`pair_pressure_by_layer`).
 
     python benchmarks/free_surface.py RUN_DIR [RUN_DIR ...]
 
@@ -27,7 +28,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from dcmdt import trajectory  # noqa: E402
+from dcmdt import geometry as geo  # noqa: E402
+from dcmdt import lammps_input, trajectory  # noqa: E402
 from dcmdt.analysis import complete_runs_from_argv  # noqa: E402
 
 
@@ -67,6 +69,42 @@ def side_standoff(position_m: np.ndarray, edges: np.ndarray, s: float, R: float,
     return np.array(centres), np.array(standoff)
 
 
+def pair_pressure_by_layer(p, position_m: np.ndarray, rho: np.ndarray, edges: np.ndarray,
+                           layers: int = 8) -> list[float]:
+    """The pair forces' pressure p - p_h (Pa) of the fluid at rest, by layer of one spacing
+    down from each axial bin's highest particle, averaged over the bins: the Tait pressure of
+    the summation density less the hydrostatic state below the subtraction's level, the fixed
+    one (the initial free surface) or the surface one (`lammps_input.surface_level`, bins from
+    the weir). Zero all the way down: a weightless fluid at zero pressure."""
+    n, rho0, s = p.numerics, p.fluid.rho0_kg_m3, p.numerics.fluid_spacing_m
+    height = geo.fluid_height(position_m, p.fluid.gravity_direction)
+    x = position_m[:, 0]
+    if n.hydrostatic_level == "surface":
+        b_len = lammps_input.SURFACE_BIN_OVER_SPACING * s
+        weir = p.geometry.weir_x_m
+        kbreak = int(np.ceil((weir - x.min()) / b_len)) + 1
+        nbins = kbreak + int(np.ceil(max(x.max() - weir, 0.0) / b_len)) + 1
+        level, _ = lammps_input.surface_level(x, height, rho, rho0, s, weir - kbreak * b_len,
+                                              nbins, kbreak)
+    else:
+        level = np.full(len(x), geo.build(p.geometry, n, p.fluid.volume_ml,
+                                          p.run.initial_jitter_over_spacing, p.run.seed,
+                                          p.fluid.gravity_direction).fluid_level_z_m)
+    B = n.c0_m_s ** 2 * rho0 / 7.0
+    pair = B * ((rho / rho0) ** 7 - 1.0) - rho0 * p.fluid.gravity_m_s2 * np.maximum(
+        level - height, 0.0)
+    sums, counts = np.zeros(layers), np.zeros(layers)
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        in_bin = (x >= lo) & (x < hi)
+        if in_bin.sum() < 5:
+            continue
+        k = np.floor((height[in_bin].max() - height[in_bin]) / s).astype(int)
+        keep = k < layers
+        np.add.at(sums, k[keep], pair[in_bin][keep])
+        np.add.at(counts, k[keep], 1.0)
+    return [round(float(v), 1) for v in sums / np.maximum(counts, 1.0)]
+
+
 def surface(run_dir: Path) -> dict:
     """The run's free-surface figures (module docstring)."""
     meta = json.loads((run_dir / "run.json").read_text())
@@ -95,6 +133,8 @@ def surface(run_dir: Path) -> dict:
             "side_standoff_lower_mm": round(float(gap[~upper].mean()) * 1e3, 2),
             "side_standoff_by_height_mm": {f"{zc * 1e3:.1f}": round(float(g) * 1e3, 2)
                                            for zc, g in zip(band_z, gap)},
+            "pair_pressure_by_layer_pa": pair_pressure_by_layer(
+                p, first.position_m[lumen], first.density_kg_m3[lumen], edges[1:]),
             "max_density_deviation": meta.get("max_density_deviation")}
 
 

@@ -129,6 +129,37 @@ SURFACE_LAYER_OVER_SPACING = 0.5
 SURFACE_OFFSET_OVER_SPACING = -0.5
 
 
+def surface_level(x_m: np.ndarray, height_m: np.ndarray, rho: np.ndarray, rho0: float,
+                  spacing_m: float, origin_m: float, nbins: int, kbreak: int = -1
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """The level of `hydrostatic_level: surface` at each particle, as the plugin's `surface`
+    mode finds it (its comment in dcmdt/plugin/pair_dcmdt_sph.cpp): axial bins of
+    SURFACE_BIN_OVER_SPACING spacings from origin_m; in each, the mean height of the fluid
+    (summation density >= 0.7 rho0) within SURFACE_LAYER_OVER_SPACING of the bin's highest
+    particle, plus SURFACE_OFFSET_OVER_SPACING; linear between bin centres, with its slope;
+    the particle's own bin's level without slope beyond the outer centres, next to a bin
+    without fluid or across the break (kbreak: the first bin past it, -1 for none). Returns
+    the level (m; NaN in a bin without fluid) and its slope along x."""
+    b_len = SURFACE_BIN_OVER_SPACING * spacing_m
+    own_bin = np.clip(np.floor((x_m - origin_m) / b_len).astype(int), 0, nbins - 1)
+    table = np.full(nbins, np.nan)
+    counted = rho >= 0.7 * rho0
+    for b in range(nbins):
+        hb = height_m[(own_bin == b) & counted]
+        if hb.size:
+            table[b] = (hb[hb >= hb.max() - SURFACE_LAYER_OVER_SPACING * spacing_m].mean()
+                        + SURFACE_OFFSET_OVER_SPACING * spacing_m)
+    u = (x_m - origin_m) / b_len - 0.5
+    b = np.floor(u).astype(int)
+    c = b + 1
+    bb, cc = np.clip(b, 0, nbins - 1), np.clip(c, 0, nbins - 1)
+    own = ((b < 0) | (c >= nbins) | (c == kbreak) | np.isnan(table[bb]) | np.isnan(table[cc]))
+    with np.errstate(invalid="ignore"):
+        level = np.where(own, table[own_bin], table[bb] + (u - b) * (table[cc] - table[bb]))
+        slope = np.where(own, 0.0, (table[cc] - table[bb]) / b_len)
+    return level, slope
+
+
 def pair_section(p: SimulationParams, level_m: float | None = None,
                  surface_break_m: float | None = None) -> list[str]:
     """pair_style and pair_coeff lines of the fluid model (shared with dcmdt.verification).

@@ -17,7 +17,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from dcmdt import kernels, lammps_env, lammps_plugin
+from dcmdt import kernels, lammps_env, lammps_input, lammps_plugin
 from dcmdt.config import load_config, resolve
 from dcmdt.lammps_input import pair_section
 from dcmdt.verification import checkpoint_input, one_force_evaluation
@@ -349,38 +349,14 @@ def test_fluid_lifted_above_the_subtraction_level_keeps_its_weight(tmp_path):
     assert np.abs(force).max() > 1e-3 * weight           # the pair forces are there
 
 
-def _surface_table(x, rho, rho0, grav, s, xlo, nbins, kbreak):
-    """The level of `surface BIN=4s LAYER=0.5s OFFSET=-0.5s` as its comment in
-    pair_dcmdt_sph.cpp states it, evaluated here: per axial bin of 4 s from xlo, the mean
-    height of the fluid within half a spacing of the bin's highest particle (summation density
-    >= 0.7 rho0), half a spacing below; at each particle, linear between bin centres with its
-    slope, its own bin's level without slope beyond the outer centres or across the break
-    (kbreak: the first bin past it). Returns the level and the slope, both times g."""
-    b_of = np.clip(np.floor((x[:, 0] - xlo) / (4 * s)).astype(int), 0, nbins - 1)
-    q = grav * x[:, 2]
-    table = np.full(nbins, np.nan)
-    for b in range(nbins):
-        qb = q[(b_of == b) & (rho >= 0.7 * rho0)]
-        if qb.size:
-            table[b] = qb[qb >= qb.max() - 0.5 * s * grav].mean() - 0.5 * s * grav
-    u = (x[:, 0] - xlo) / (4 * s) - 0.5
-    b = np.floor(u).astype(int)
-    c = b + 1
-    own = (b < 0) | (c >= nbins) | (c == kbreak)
-    bb, cc = np.clip(b, 0, nbins - 1), np.clip(c, 0, nbins - 1)
-    level = np.where(own, table[b_of], table[bb] + (u - b) * (table[cc] - table[bb]))
-    slope = np.where(own, 0.0, (table[cc] - table[bb]) / (4 * s))
-    assert np.isfinite(level).all()                     # every bin here holds fluid
-    return level, slope
-
-
 @pytest.mark.lammps
 def test_surface_level_follows_each_side_of_its_break(tmp_path):
     """`hydro ... surface BIN LAYER OFFSET break X` against its formula evaluated here: two
     jittered blocks of fluid side by side at rest, 6 layers deep left of X and 3 right of it
     (the lumen and the drain tank beside the flexure's weir), x not periodic, one force
     evaluation. Each particle's hydrostatic state h = rho0 max(level - g z, 0) takes its own
-    side's level (bins of 4 spacings laid from the break; `_surface_table`), and the body force
+    side's level (bins laid from the break; `lammps_input.surface_level`, the mode's
+    statement in Python, with the twin's BIN, LAYER and OFFSET), and the body force
     below the level is -m rho0 (g + slope e_x) / rho; the pair sum as in the test above.
     Tolerance 1e-6 of the largest force. The same formula with the bins laid from the box's
     edge (the style before the break, one bin straddling X takes the deep side's top) differs
@@ -396,7 +372,9 @@ def test_surface_level_follows_each_side_of_its_break(tmp_path):
          "region deep block -0.5 5.2 0 5.5 -0.5 5.2", "create_atoms 1 region deep",
          "region shallow block 5.8 11.5 0 5.5 -0.5 2.2", "create_atoms 1 region shallow"],
         f"pair_style hybrid/overlay dcmdt/rhosum 1 dcmdt/sph lucy hydro 0 0 {-grav} 0 "
-        f"surface {4 * s:.17g} {0.5 * s:.17g} {-0.5 * s:.17g} break {X:.17g}",
+        f"surface {lammps_input.SURFACE_BIN_OVER_SPACING * s:.17g} "
+        f"{lammps_input.SURFACE_LAYER_OVER_SPACING * s:.17g} "
+        f"{lammps_input.SURFACE_OFFSET_OVER_SPACING * s:.17g} break {X:.17g}",
         s, m, rho0, c0, H)
     assert len(x) == 216 + 108
     Ly = 6 * s
@@ -419,15 +397,21 @@ def test_surface_level_follows_each_side_of_its_break(tmp_path):
         f[below, 0] -= m * rho0 * slope[below] / rho[below]
         f[below, 2] += m * rho0 * grav / rho[below]
         return f, h
-    xlo_break = X - np.ceil((X + s) / (4 * s)) * 4 * s  # whole bins from X down past the box
-    level, slope = _surface_table(x, rho, rho0, grav, s, xlo_break, 4, 2)
+    b_len = lammps_input.SURFACE_BIN_OVER_SPACING * s
+    xlo_break = X - np.ceil((X + s) / b_len) * b_len     # whole bins from X down past the box
+
+    def table(origin, kbreak):
+        lv, sl = lammps_input.surface_level(x[:, 0], x[:, 2], rho, rho0, s, origin, 4, kbreak)
+        assert np.isfinite(lv).all()                    # every bin here holds fluid
+        return grav * lv, grav * sl
+    level, slope = table(xlo_break, 2)
     f_ref, h = reference(level, slope)
     deep = x[:, 0] < X
     assert (level[deep] > 3.5 * s * grav).all() and (level[~deep] < 2.0 * s * grav).all()
     assert (h > 0).sum() > 200 and (h == 0).sum() > 50  # below and above each side's level
     scale = np.abs(f_ref).max()
     assert np.abs(force - f_ref).max() < 1e-6 * scale
-    f_edge, _ = reference(*_surface_table(x, rho, rho0, grav, s, -s, 4, -1))
+    f_edge, _ = reference(*table(-s, -1))
     assert np.abs(f_edge - f_ref).max() > 1e-2 * scale
     f_flat, _ = reference(level, np.zeros_like(slope))   # the jitter's slope: small, seen
     assert np.abs(f_flat - f_ref).max() > 1e-5 * scale
