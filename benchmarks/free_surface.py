@@ -79,7 +79,9 @@ def pair_pressure_by_layer(p, position_m: np.ndarray, rho: np.ndarray, edges: np
     n, rho0, s = p.numerics, p.fluid.rho0_kg_m3, p.numerics.fluid_spacing_m
     height = geo.fluid_height(position_m, p.fluid.gravity_direction)
     x = position_m[:, 0]
-    if n.hydrostatic_level == "surface":
+    if not n.hydrostatic_subtraction:                    # no subtraction: p_h = 0
+        level = np.full(len(x), -np.inf)
+    elif n.hydrostatic_level == "surface":
         b_len = lammps_input.SURFACE_BIN_OVER_SPACING * s
         weir = p.geometry.weir_x_m
         kbreak = int(np.ceil((weir - x.min()) / b_len)) + 1

@@ -24,11 +24,12 @@ CANDIDATE_FACTORS = (1.0, 0.7, 0.5, 0.35)
 
 # numerics left out of the cache key: the coefficient and what it gives (the result, not the
 # key), and those the Kolmogorov flow does not read (the DCM's settling, its health bound, its
-# drive refresh, its start density), so that changing one of them, as benchmarks/engine.py
-# does with the settling, does not calibrate again (3 minutes at paper resolution)
+# drive refresh, its start density, the subtraction's level: the flow has no gravity), so that
+# changing one of them, as benchmarks/engine.py does with the settling, does not calibrate
+# again (3 minutes at paper resolution)
 NOT_IN_THE_KEY = ("morris_viscosity_pa_s", "morris_from_config", "morris_effective_pa_s",
                   "settle_s", "settle_damping_per_s", "density_bound", "drive_refresh_steps",
-                  "hydrostatic_initial_density")
+                  "hydrostatic_initial_density", "hydrostatic_level")
 
 
 def _key(p: SimulationParams) -> str:
