@@ -47,7 +47,7 @@ def test_pipe_loaded_by_its_weight_flows_with_the_hydrostatic_subtraction():
     and 0.38; without the subtraction the same loaded pipe reads 3.5 Pa s and 0.18 at 2.4 (its
     particle arrangement holds a yield stress, docs/engine.md 7; at 2.0 no flow at all), and so
     does the subtraction with its level at the fluid's own surface (`hydrostatic_level:
-    surface`: 827 Pa s and 0.07 here, 14.2 Pa s at the paper's 2.35 mm, where the default reads
+    surface`: 229-827 Pa s here, 14.2 Pa s at the paper's 2.35 mm, where the default reads
     23.9 mPa s and 0.48; 2026-12-24). Bounds: eta within a factor 2 of the fluid's, the ratio
     >= 0.3 (the yielding schemes fail both by far; a plug sliding on the wall would read an eta
     far below the fluid's)."""
