@@ -9,9 +9,10 @@ one spacing of its highest one (frames at the run's output interval). Per run: t
 lowest and highest change of any such bin's top over the wave; the lumen's fluid's mean height
 at the wave's start, and how far the fluid stands off the lumen's side wall there, by height
 (`side_standoff`; its mean over the bands above the fluid's mean height and over those below:
-a free surface under tension pulls the fluid's upper part off the wall, and the same mass then
-stands taller; the lattice's layers put about 1-2 mm into any band's figure at 2.35 mm), and
-the pair forces' pressure p - p_h by layer from the top (`pair_pressure_by_layer`).
+a weightless fluid, the fixed level's, is not pressed out to the side walls, and the same mass
+then stands taller; the lattice's layers put about 1-2 mm into any band's figure at 2.35 mm),
+and the pair forces' pressure p - p_h by layer from the top (`pair_pressure_by_layer`: zero
+for a weightless fluid; about rho0 g x a spacing where the top layer keeps its weight).
 
     python benchmarks/free_surface.py RUN_DIR [RUN_DIR ...]
 
@@ -75,7 +76,7 @@ def pair_pressure_by_layer(p, position_m: np.ndarray, rho: np.ndarray, edges: np
     down from each axial bin's highest particle, averaged over the bins: the Tait pressure of
     the summation density less the hydrostatic state below the subtraction's level, the fixed
     one (the initial free surface) or the surface one (`lammps_input.surface_level`, bins from
-    the weir). Zero all the way down: a weightless fluid at zero pressure."""
+    the weir)."""
     n, rho0, s = p.numerics, p.fluid.rho0_kg_m3, p.numerics.fluid_spacing_m
     height = geo.fluid_height(position_m, p.fluid.gravity_direction)
     x = position_m[:, 0]
