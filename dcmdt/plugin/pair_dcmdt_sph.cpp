@@ -189,6 +189,7 @@ class PairDcmdtSph : public dcmdt::PairBase {
     surface = narg >= 10;
     has_break = narg == 12;
     if (has_break) xbreak = utils::numeric(FLERR, arg[11], false, lmp);
+    kbreak = -1;                         // no break: no bin is the first past one
     if (surface) {
       const double gn = sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
       bin = utils::numeric(FLERR, arg[7], false, lmp);
@@ -246,7 +247,7 @@ class PairDcmdtSph : public dcmdt::PairBase {
   // lumen's). The same table on every rank (sums and maxima over the ranks), rebuilt at every
   // force evaluation.
   double bin = 0.0, bin_request = 0.0, layer = 0.0, offset = 0.0, xlo = 0.0, xbreak = 0.0;
-  int nbins = 0, xperiodic = 0, has_break = 0, kbreak = 0;
+  int nbins = 0, xperiodic = 0, has_break = 0, kbreak = -1;
   std::vector<double> work, top, table;
   static constexpr double EMPTY = -HUGE_VAL;
   int bin_of(double xx) const
@@ -269,7 +270,6 @@ class PairDcmdtSph : public dcmdt::PairBase {
     const double span = domain->boxhi[0] - xlo;
     nbins = xperiodic ? (int) std::max(1.0, floor(span / bin + 0.5)) : (int) ceil(span / bin);
     if (xperiodic) bin = span / nbins;
-    if (!has_break) kbreak = -1;
     work.assign(nbins, EMPTY);
     top.assign(nbins, EMPTY);
     for (int k = 0; k < nlocal; k++) {
