@@ -1111,8 +1111,12 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                                 "tss_noise_floor": round(f, 6),
                                 "chi2_before": round(chi_b, 3), "chi2_after": round(chi_a, 3),
                                 "n_held_out": n_b})
+    # the calibrated point's own runs, whichever name they were made under (the signature
+    # run's where the best point is the probe): a stated model there is the calibrated twin
+    calibrated = ((effect, theta, after_twin, seeds_k * len(states))
+                  if effect != "none" and calibrate and not cands[effect].scanner else None)
     stated = (_stated_model(stated_candidate, stated_theta, runs_at, stiff, states, held,
-                            sigma_k, gamma_ref) if stated_candidate else None)
+                            sigma_k, gamma_ref, calibrated) if stated_candidate else None)
     dis = []
     from .motility import schedule_for
     for st in states:
@@ -1216,14 +1220,21 @@ def _held_out_misfit(meas: Observed, twin: Observed, sigma: dict, i: int,
 
 
 def _stated_model(c: Candidate, theta: float, runs_at, numerics: dict, states: list, held,
-                  sigma_k: dict, gamma_ref: float) -> dict:
+                  sigma_k: dict, gamma_ref: float, calibrated: tuple | None = None) -> dict:
     """A model stated by the caller -- one candidate at a given theta, e.g. a synthetic data
     set's truth in `benchmarks/discovery.py --stated-truth` -- scored on the held-out dynamics
     like the calibrated twin: at the calibration's seeds and numerics, so that what it leaves
     is what a perfect calibration of that effect would leave of the TSS (the data's own chaos
     and noise), measured rather than estimated as the noise floor is. The scanner offset
-    shifts the baseline's velocities, as its calibration does."""
-    if c.scanner:
+    shifts the baseline's velocities, as its calibration does. `calibrated` = (effect, theta,
+    its twin by condition, its runs): a stated model at that point (theta to the 5 decimals of
+    the runs' names) is scored from those runs, so that it costs no run whichever name they
+    were made under -- the probe's where the calibration's best point is the signature run
+    (runs_at would name them calibrate_..., and run that configuration again)."""
+    if (calibrated is not None and c.name == calibrated[0]
+            and round(float(theta), 5) == round(float(calibrated[1]), 5)):
+        twin, runs = calibrated[2], calibrated[3]
+    elif c.scanner:
         twin = {st.name: _offset(st.base, theta) for st in states}
         runs = 0
     else:

@@ -678,3 +678,39 @@ def test_the_calibrated_twins_residual_names_a_further_effect_only_where_one_is(
 
 def _split_cal() -> np.ndarray:
     return discovery._split(16)[0]
+
+
+def test_a_stated_model_at_the_calibrated_point_is_scored_from_its_runs_without_a_run():
+    """`_stated_model` at the calibration's best point -- theta equal to the 5 decimals of the
+    runs' names -- is the calibrated twin: it is scored from the calibration's own runs,
+    whichever name they were made under (the signature run's, where the best point is the
+    probe), and runs_at is not called; its held-out TSS is that twin's, computed here by hand
+    (the slice-mean velocity's squared differences on the held-out dynamics). At another theta
+    it asks runs_at for runs. runs_at is a stand-in that records its calls: what is tested is
+    which runs the scoring takes, not the simulator."""
+    from types import SimpleNamespace
+    rng = np.random.default_rng(3)
+    shape, held = (3, 16), ~_split_cal()
+    obs = lambda: discovery.Observed({k: rng.normal(size=shape) for k in discovery.OBSERVABLES},
+                                     {}, {}, {k: np.zeros(shape) for k in discovery.OBSERVABLES})
+    meas, twin, other = obs(), obs(), obs()
+    st = SimpleNamespace(name="c1", meas=meas, ds=SimpleNamespace(slices={2: 0, 6: 0, 10: 0}),
+                         sim=SimpleNamespace(eta_newtonian=0.026))
+    sigma = {k: np.ones(shape) for k in discovery.OBSERVABLES}
+    calls = []
+
+    def runs_at(c, th, numerics):
+        calls.append(th)
+        return {"c1": [other]}
+    c = next(c for c in discovery.candidates(load_config("test")) if c.name == "occlusion_scale")
+    calibrated = (c.name, 0.2500004, {"c1": twin}, 2)
+    args = ([st], lambda s: held, {"c1": sigma}, 5.0)
+    at = discovery._stated_model(c, 0.25, runs_at, {}, *args, calibrated)
+    v = "mean_velocity_cm_s"
+    tss = float(((twin.values[v] - meas.values[v])[:, held] ** 2).sum())
+    assert calls == [] and at["runs"] == 2
+    assert at["tss_total"] == pytest.approx(tss, abs=1e-6)
+    off = discovery._stated_model(c, 0.3, runs_at, {}, *args, calibrated)
+    assert calls == [0.3] and off["runs"] == 1
+    assert off["tss_total"] == pytest.approx(
+        float(((other.values[v] - meas.values[v])[:, held] ** 2).sum()), abs=1e-6)
