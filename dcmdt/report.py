@@ -68,8 +68,8 @@ DEVIATIONS = [
      "costs 1.7x per run (benchmarks/numerics_study.py; docs/engine.md 6c, 6e). The c0 "
      "dependence goes with the free surface (below): with the surface level, 3-seed ensembles "
      "at the paper's resolution move every figure by <= 3.3 % on doubling c0 but segment 6's "
-     "contraction-mean wall shear (-7.8 %, 1.8 standard errors), but that level's fluid holds "
-     "a yield stress, which ties the flow to the wall's displacement whatever c0."),
+     "contraction-mean wall shear (-7.8 %, 1.8 standard errors). That level's fluid, however, "
+     "holds a yield stress, which ties the flow to the wall's displacement whatever c0."),
     ("Free surface", "The hydrostatic subtraction's level is the fluid's initial free surface: "
      "a trough below it keeps the weight of the fluid that has left it, and gravity does not "
      "lift it back. A standing gravity wave at the paper's 2.35 mm creeps instead of "
