@@ -54,7 +54,7 @@ motility:
 numerics:
   consistent:
     c0_m_s: 5.0
-    density: summation               # sph/rhosum every step (continuity is unstable here: docs/engine.md)
+    density: summation               # summed every step; continuity: the plugin's drift update (docs/engine.md 2)
     viscosity: morris                # physical (laminar) viscosity
     h_over_spacing: 2.0              # kernel support / fluid spacing (2.4 until 2026-12-22:
                                      # docs/engine.md 6e measured 2.0 with the hydrostatic

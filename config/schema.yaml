@@ -40,6 +40,7 @@ definitions:
           HIVIS: {type: number, exclusiveMinimum: 0}
           lucy: {$ref: "#/definitions/per_fluid"}
           wendland: {$ref: "#/definitions/per_fluid"}
+          continuity: {$ref: "#/definitions/per_fluid"}
   numerics_set:
     type: object
     additionalProperties: false

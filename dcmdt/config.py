@@ -123,12 +123,15 @@ def validate_config(cfg: Mapping) -> None:
 
 
 def _kernel_table(nset: Mapping, key: str) -> dict:
-    """The set's calibrated per-fluid table `key` for its kernel: the kernel's own entry
-    (`{wendland: {LOVIS: .., HIVIS: ..}}`), else the per-fluid entries, which are Lucy's (the
-    kernel every profile was calibrated with). Another kernel without an entry of its own has
-    none: its coefficient is calibrated on the Kolmogorov flow (cached)."""
+    """The set's calibrated per-fluid table `key` for its scheme: the scheme's own entry
+    (`{wendland: {LOVIS: .., HIVIS: ..}}`; `continuity` for Lucy's kernel with the continuity
+    density), else the per-fluid entries, which are Lucy's summation scheme's (the one every
+    profile was calibrated with). Another scheme without an entry of its own has none: its
+    coefficient is calibrated on the Kolmogorov flow (cached)."""
     table = nset.get(key) or {}
     kernel = nset.get("kernel", "lucy")
+    if nset.get("density") == "continuity":
+        kernel = "continuity" if kernel == "lucy" else kernel
     if kernel in table:
         return dict(table[kernel])
     if kernel == "lucy":
@@ -545,12 +548,20 @@ def resolve(cfg: Mapping, for_run: bool = True) -> SimulationParams:
             "level)")
     for key, value, off in (("kernel", numerics.kernel, "lucy"),
                             ("hydrostatic_subtraction", numerics.hydrostatic_subtraction, False)):
-        if value != off and (numerics.viscosity != "morris" or numerics.density != "summation"):
+        if value != off and (numerics.viscosity != "morris" or (
+                key == "kernel" and numerics.density != "summation")):
+            dens = " and density 'summation'" if key == "kernel" else ""
             raise ConfigError(
                 f"config key 'numerics.{run_cfg['numerics']}.{key}' has value {value!r} with "
                 f"viscosity {numerics.viscosity!r} and density {numerics.density!r}; allowed: "
-                f"{off!r}, or another value with viscosity 'morris' and density 'summation' "
+                f"{off!r}, or another value with viscosity 'morris'{dens} "
                 "(the plugin styles that carry it)")
+    if numerics.density == "continuity" and numerics.viscosity != "morris":
+        raise ConfigError(
+            f"config key 'numerics.{run_cfg['numerics']}.density' has value 'continuity' with "
+            f"viscosity {numerics.viscosity!r}; allowed: 'summation', or 'continuity' with "
+            "viscosity 'morris' (the plugin's continuity update and momentum style; fix sph's "
+            "own density kicks grow acoustic modes, docs/engine.md 2)")
     duration = run_cfg["duration_s"]
     if duration == "auto":
         from .motility import schedule_for   # motility needs these dataclasses: import late

@@ -80,7 +80,9 @@ def write_data(path: Path, particles: geo.Particles, p: SimulationParams) -> Non
     hi = pos.max(axis=0) + 0.03
     rho = np.full(n, p.fluid.rho0_kg_m3)
     fluid = particles.atom_type == geo.FLUID
-    if p.numerics.hydrostatic_initial_density:
+    # the continuity density is the fluid's own state (no summation resets it): it starts in
+    # the hydrostatic balance its Tait pressure needs
+    if p.numerics.hydrostatic_initial_density or p.numerics.density == "continuity":
         height = geo.fluid_height(pos[fluid], p.fluid.gravity_direction)
         rho[fluid] = geo.hydrostatic_density(height, particles.fluid_level_z_m,
                                              p.fluid.rho0_kg_m3, p.numerics.c0_m_s,
@@ -194,16 +196,19 @@ def pair_section(p: SimulationParams, level_m: float | None = None,
                       f" {SURFACE_OFFSET_OVER_SPACING * s:.9g}")
             if surface_break_m is not None:
                 hydro += f" break {surface_break_m:.9g}"
-    if n.kernel != "lucy" or n.hydrostatic_subtraction:  # config.resolve: Morris, summation
-        lammps_plugin.require(n.kernel, n.hydrostatic_subtraction)
+    continuity = n.density == "continuity"
+    if n.kernel != "lucy" or n.hydrostatic_subtraction or continuity:  # config.resolve: Morris
+        lammps_plugin.require(n.kernel, n.hydrostatic_subtraction, continuity)
         rhosum, sph_style = lammps_plugin.DENSITY, lammps_plugin.MOMENTUM
-        styles += [f"{rhosum} 1" + (f" {n.kernel}" if n.kernel != "lucy" else ""),
-                   f"{sph_style} {n.kernel}{hydro}"]
+        # the continuity density: the plugin's update with the drift, fix sph's kicks emptied
+        # (dcmdt/plugin/pair_dcmdt_rhosum.cpp: the kicks alone grow acoustic modes)
+        dens = " continuity" if continuity else (f" {n.kernel}" if n.kernel != "lucy" else "")
+        styles += [f"{rhosum} 1{dens}",
+                   f"{sph_style} {n.kernel}{hydro}" + (" nodrho" if continuity else "")]
     else:
         if n.viscosity == "morris" and lammps_plugin.compiled("sph"):
             sph_style = lammps_plugin.MOMENTUM
-        if n.density == "summation":
-            styles.append(f"{rhosum} 1")
+        styles.append(f"{rhosum} 1")
         styles.append(f"{sph_style} lucy" if sph_style == lammps_plugin.MOMENTUM else sph_style)
     # The no-slip drag reaches a quarter fluid spacing beyond the soft wall
     # (numerics.wall.friction_reach_over_spacing), with a flat weight (w = 1): the first fluid
@@ -220,10 +225,11 @@ def pair_section(p: SimulationParams, level_m: float | None = None,
         styles.append("harmonic/cut")
     out = [f"pair_style hybrid/overlay {' '.join(styles)}"]
     wall_types = (2, 3, 4)
-    if n.density == "summation":
-        for a_, ta in enumerate(ftypes):
-            for tb in ftypes[a_:] + wall_types:
-                out.append(f"pair_coeff {min(ta, tb)} {max(ta, tb)} {rhosum} {n.h_density_m:.6e}")
+    # the density's support: the summation kernel's, or the momentum's gradient (continuity)
+    h_rho = n.h_m if continuity else n.h_density_m
+    for a_, ta in enumerate(ftypes):
+        for tb in ftypes[a_:] + wall_types:
+            out.append(f"pair_coeff {min(ta, tb)} {max(ta, tb)} {rhosum} {h_rho:.6e}")
     for a_, ta in enumerate(ftypes):
         for b_ in range(a_, len(ftypes)):
             tb = ftypes[b_]

@@ -146,15 +146,18 @@ def compiled(name: str) -> bool:
     return name in wanted() and library()[0] is not None
 
 
-def require(kernel: str, hydrostatic_subtraction: bool = False) -> None:
-    """A kernel other than Lucy's, and the hydrostatic subtraction, exist in the plugin only:
-    without it, stop (ValueError) with the reason, before anything is written."""
-    if kernel == "lucy" and not hydrostatic_subtraction:
+def require(kernel: str, hydrostatic_subtraction: bool = False,
+            continuity: bool = False) -> None:
+    """A kernel other than Lucy's, the hydrostatic subtraction and the continuity density exist
+    in the plugin only: without it, stop (ValueError) with the reason, before anything is
+    written."""
+    if kernel == "lucy" and not hydrostatic_subtraction and not continuity:
         return
     lib, why = library()
     if lib is None:
         what = (f"numerics kernel {kernel!r}" if kernel != "lucy"
-                else "numerics hydrostatic_subtraction")
+                else "numerics hydrostatic_subtraction" if hydrostatic_subtraction
+                else "numerics density 'continuity'")
         raise ValueError(f"{what} needs the compiled dcmdt plugin, which is not available: "
                          f"{why}. Make a C++ compiler (g++ or clang++) available, or run on the "
                          "stock SPH styles, Lucy's kernel without the hydrostatic subtraction "
@@ -164,14 +167,19 @@ def require(kernel: str, hydrostatic_subtraction: bool = False) -> None:
 
 
 def choice(kernel: str = "lucy", viscosity: str = "morris",
-           hydrostatic_subtraction: bool = False) -> dict[str, str]:
+           hydrostatic_subtraction: bool = False, density: str = "summation") -> dict[str, str]:
     """Which style computes the drag, the density, the fluid momentum and the segment drive,
-    and why (run.json's `wall_drag`, `density_summation`, `fluid_momentum`, `segment_drive`)."""
+    and why (run.json's `wall_drag`, `density_summation`, `fluid_momentum`, `segment_drive`;
+    `density_summation` names the continuity update where the density is not summed)."""
     lib, why = library()
     out = {}
     for key, name in (("wall_drag", "drag"), ("density_summation", "rhosum"),
                       ("fluid_momentum", "sph"), ("segment_drive", "drive")):
-        if name in ("rhosum", "sph") and (kernel != "lucy" or hydrostatic_subtraction):
+        if name == "rhosum" and density == "continuity":
+            out[key] = (f"{COMPILED[name]} continuity (the continuity equation updated with the "
+                        f"drift; compiled plugin {lib})")
+        elif name in ("rhosum", "sph") and (kernel != "lucy" or hydrostatic_subtraction
+                                            or density == "continuity"):
             # the density's Lucy scheme sums sph/rhosum's quartic kernel: no kernel named
             named = f" {kernel}" if name == "sph" or kernel != "lucy" else ""
             extra = (" with the hydrostatic subtraction"

@@ -271,7 +271,7 @@ def simulate(p: SimulationParams, cfg: dict, out: Path, ranks: int = 1, resume: 
               "viscosity_calibration": viscosity_record,
               # which drag, density and momentum styles, and why
               **lammps_plugin.choice(p.numerics.kernel, p.numerics.viscosity,
-                                      p.numerics.hydrostatic_subtraction),
+                                      p.numerics.hydrostatic_subtraction, p.numerics.density),
               "effects": p.effects.active() if p.effects is not None else [],
               "wall_seconds_previous": (prev or {}).get("wall_seconds", 0.0)}
     write_json(rd.run_json, status)

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import lammps_env, lammps_input, lammps_plugin
+from . import geometry as geo, lammps_env, lammps_input, lammps_plugin
 from .config import SimulationParams
 from .trajectory import read_dump
 
@@ -184,9 +184,10 @@ def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings:
     data += [f"{t} {wall_mass:.8e}" for t in (2, 3, 4)]
     data += [f"{t} {fluid_mass:.8e}" for t in (classes.types[1:] if classes else ())]
     data += ["", "Atoms # sph", ""]
-    atoms = [(1, q) for q in fluid] + [(4, q) for q in wall]
-    data += [f"{i + 1} {t} {fl.rho0_kg_m3} 0.0 1.0 {q[0]:.8f} {q[1]:.8f} {q[2]:.8f}"
-             for i, (t, q) in enumerate(atoms)]
+    atoms = ([(1, q, r) for q, r in zip(fluid, rho_fluid)]
+             + [(4, q, fl.rho0_kg_m3) for q in wall])
+    data += [f"{i + 1} {t} {r:.8g} 0.0 1.0 {q[0]:.8f} {q[1]:.8f} {q[2]:.8f}"
+             for i, (t, q, r) in enumerate(atoms)]
     steps_relax = int(math.ceil(relax_times * t_relax / nm.dt_s))
     out_every = max(1, int(round(0.05 / nm.dt_s)))
     steps_avg = int(math.ceil(average_s / nm.dt_s / out_every)) * out_every
@@ -327,18 +328,23 @@ def standing_wave(p: SimulationParams, wavelength_cells: int = 40, depth_cells: 
     z_wall = -(rc - 0.5 * s)               # the soft wall keeps fluid centres ~rc above it
     wall = np.column_stack([(wx.ravel() + 0.5) * s, (wy.ravel() + 0.5) * s,
                             np.full(wx.size, z_wall)])
-    # the fluid starts compressed by its mean hydrostatic load, g (H / 2) / c0^2
+    # the summation fluid starts compressed by its mean hydrostatic load, g (H / 2) / c0^2, in
+    # its mass; the continuity fluid's density is its own state: it starts hydrostatic
+    continuity = nm.density == "continuity"
     fluid_mass = p.numerics.fluid_particle_mass_kg(fl.rho0_kg_m3) * (
-        1.0 + 0.5 * grav * H / nm.c0_m_s ** 2)
+        1.0 if continuity else 1.0 + 0.5 * grav * H / nm.c0_m_s ** 2)
+    rho_fluid = (geo.hydrostatic_density(fluid[:, 2], H, fl.rho0_kg_m3, nm.c0_m_s, grav)
+                 if continuity else np.full(len(fluid), fl.rho0_kg_m3))
     wall_mass = fl.rho0_kg_m3 * s * s * rc        # as lammps_input.wall_sph_mass: area x rc
     data = ["standing wave (SI units)", "", f"{len(fluid) + len(wall)} atoms", "4 atom types", "",
             f"0 {L:.8g} xlo xhi", f"0 {Ly:.8g} ylo yhi",
             f"{z_wall - rc:.8g} {H + 0.04:.8g} zlo zhi", "", "Masses", "",
             f"1 {fluid_mass:.8e}"] + [f"{t} {wall_mass:.8e}" for t in (2, 3, 4)]
     data += ["", "Atoms # sph", ""]
-    atoms = [(1, q) for q in fluid] + [(4, q) for q in wall]
-    data += [f"{i + 1} {t} {fl.rho0_kg_m3} 0.0 1.0 {q[0]:.8f} {q[1]:.8f} {q[2]:.8f}"
-             for i, (t, q) in enumerate(atoms)]
+    atoms = ([(1, q, r) for q, r in zip(fluid, rho_fluid)]
+             + [(4, q, fl.rho0_kg_m3) for q in wall])
+    data += [f"{i + 1} {t} {r:.8g} 0.0 1.0 {q[0]:.8f} {q[1]:.8f} {q[2]:.8f}"
+             for i, (t, q, r) in enumerate(atoms)]
     stage = int(round(0.3 / dt))
     every = max(1, int(round(0.005 / dt)))
     cosh_kH = math.cosh(k * H)

@@ -35,11 +35,13 @@ def test_invalid_config_names_key_value_and_allowed(overrides, words):
     ("kernel", "wendland", ("numerics.paper.kernel", "'wendland'", "'monaghan'", "'lucy'")),
     ("hydrostatic_subtraction", True,
      ("numerics.paper.hydrostatic_subtraction", "True", "'monaghan'", "False")),
+    ("density", "continuity", ("numerics.paper.density", "'continuity'", "'monaghan'",
+                               "'summation'", "fix sph's own density kicks")),
 ])
 def test_plugin_numerics_need_morris_viscosity_and_summation_density(key, value, words):
-    """Wendland's kernel and the hydrostatic subtraction live in the plugin's density and
-    Morris momentum styles only: the paper's numerics (Monaghan's viscosity) with either must
-    stop at the config, not in LAMMPS."""
+    """Wendland's kernel, the hydrostatic subtraction and the continuity density live in the
+    plugin's density and Morris momentum styles only: the paper's numerics (Monaghan's
+    viscosity) with any of them must stop at the config, not in LAMMPS."""
     cfg = load_config("test", {"run": {"numerics": "paper"},
                                "numerics": {"paper": {key: value}}})
     with pytest.raises(ConfigError) as err:

@@ -415,3 +415,71 @@ def test_surface_level_follows_each_side_of_its_break(tmp_path):
     assert np.abs(f_edge - f_ref).max() > 1e-2 * scale
     f_flat, _ = reference(level, np.zeros_like(slope))   # the jitter's slope: small, seen
     assert np.abs(f_flat - f_ref).max() > 1e-5 * scale
+
+
+@pytest.mark.lammps
+@pytest.mark.parametrize("ranks", [1, 2])
+def test_continuity_density_takes_the_drift_velocity(tmp_path, ranks):
+    """`dcmdt/rhosum 1 continuity` with `dcmdt/sph lucy nodrho` under fix sph: one step of a
+    jittered periodic lattice (216 particles, support 2.0 spacings) with random velocities
+    (seeded, up to 2 cm/s), against the update evaluated here: rho(1) = rho(0) + dt sum_j m
+    (v_i - v_j) . (x_i - x_j) W'(r_ij) / r_ij, at the positions x(1) LAMMPS drifted to and the
+    velocities v(1/2) = v(0) + dt/2 f(0) / m it drifted with (f(0) the set-up's forces, dumped),
+    Lucy's W' by central differences. Tolerance 1e-6 of the largest change (W' by differences).
+    A density still kicked by fix sph (nodrho not honoured) moves by about twice as much, one
+    updated at a run's set-up as well moves at `run 0` (checked: rho(0) = rho0 exactly), and
+    vest instead of v(1/2), or x(0) instead of x(1), differ by more than the tolerance
+    (checked against both)."""
+    lib, why = lammps_plugin.library()
+    assert lib is not None, why
+    s, n, rho0, c0, dt = 0.004, 6, 1017.0, 5.0, 4.0e-4
+    H, m, L = 2.0 * s, rho0 * s ** 3, n * s
+    names = ("d0", "d1")
+    (tmp_path / "c.lmp").write_text("\n".join([
+        "units si", "atom_style sph", "boundary p p p", f"plugin load {lib}",
+        f"lattice sc {s}", f"region box block 0 {n} 0 {n} 0 {n}", "create_box 1 box",
+        "create_atoms 1 box", f"mass 1 {m:.17g}", f"set group all sph/rho {rho0}",
+        f"displace_atoms all random {0.1 * s} {0.1 * s} {0.1 * s} 2026 units box",
+        *(f"variable v{c} atom 0.02*random(-1,1,{seed})" for c, seed in zip("xyz", (11, 12, 13))),
+        "velocity all set v_vx v_vy v_vz", "comm_modify vel yes", f"neighbor {0.1 * H} bin",
+        "pair_style hybrid/overlay dcmdt/rhosum 1 continuity dcmdt/sph lucy nodrho",
+        f"pair_coeff 1 1 dcmdt/rhosum {H:.17g}",
+        f"pair_coeff 1 1 dcmdt/sph {rho0} {c0} 0.026 {H:.17g}",
+        "compute rho all sph/rho/atom", "fix integrate all sph", f"timestep {dt}",
+        # the first set-up gives the ghosts vest only after their forces (fix sph sets it in
+        # setup_pre_force, after the set-up's communication): f(0) from a second one
+        "run 0", "run 0", f"write_dump all custom {names[0]}.txt id x y z vx vy vz c_rho fx fy fz "
+        "modify sort id format float %.17g",
+        "run 1", f"write_dump all custom {names[1]}.txt id x y z vx vy vz c_rho fx fy fz "
+        "modify sort id format float %.17g", ""]))
+    proc = subprocess.run(lammps_env.command("c.lmp", "c.log", ranks), cwd=tmp_path,
+                          env=lammps_env.environment(), capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout[-2000:]
+    d0, d1 = (np.loadtxt(tmp_path / f"{k}.txt", skiprows=9) for k in names)
+    x0, v0, rho_0, f0 = d0[:, 1:4], d0[:, 4:7], d0[:, 7], d0[:, 8:11]
+    x1, rho_1 = d1[:, 1:4], d1[:, 7]
+    assert np.all(rho_0 == rho0)                         # no update at a set-up
+    v_half = v0 + 0.5 * dt * f0 / m
+    assert np.abs(x1 - (x0 + dt * v_half)).max() < 1e-12  # fix sph's drift, as read here
+    K = kernels.normalisation_3d(kernels.lucy)
+    W = lambda rr: K * kernels.lucy(rr / H) / H ** 3
+    step = 1e-6 * H
+
+    def change(x, v):
+        sep = x[:, None, :] - x[None, :, :]
+        sep -= L * np.round(sep / L)                     # minimum image (H < L / 2)
+        r = np.linalg.norm(sep, axis=2)
+        inside = ~np.eye(len(x), dtype=bool) & (r < H)
+        dW = (W(r + step) - W(r - step)) / (2 * step)
+        dv = v[:, None, :] - v[None, :, :]
+        rate = np.where(inside, m * (dv * sep).sum(axis=2) * dW
+                        / np.where(inside, r, 1.0), 0.0).sum(axis=1)
+        return dt * rate
+    want = change(x1, v_half)
+    got = rho_1 - rho0
+    assert np.abs(want).max() > 1e-4 * rho0               # the velocities move the density
+    tol = 1e-6 * np.abs(want).max()
+    assert np.abs(got - want).max() < tol
+    vest = v0 + dt * f0 / m
+    for wrong in (change(x1, vest), change(x0, v_half)):
+        assert np.abs(got - wrong).max() > tol

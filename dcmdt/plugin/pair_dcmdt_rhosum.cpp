@@ -2,6 +2,7 @@
    LAMMPS plugin pair style (docs/engine.md 6, 6a).
 
    pair_style dcmdt/rhosum NSTEP [KERNEL]     KERNEL: quartic (the default) | wendland
+   pair_style dcmdt/rhosum 1 continuity
    pair_coeff I J h
 
    rho_i = m_i W(0, h_ii) + sum_j m_j W(r_ij, h_ij), every NSTEP steps, with
@@ -17,7 +18,23 @@
    differ from the stock style's in their last bits (within 1e-15 relative,
    tests/test_plugin.py), and with them every chaotic trajectory. A type without a pair_coeff
    I I (the walls) has no self term: its rho is its fluid neighbours' share only (no force of
-   the twin uses a wall's rho, and the twin reports the fluid's only). */
+   the twin uses a wall's rho, and the twin reports the fluid's only).
+
+   `continuity` (docs/engine.md 2): no summation; the continuity equation, integrated with the
+   drift, rho_i(n+1) = rho_i(n) + dt sum_j m_j (v_i - v_j) . grad W(r_ij), h the pair_coeff's
+   (the momentum's support; Lucy's gradient, that of dcmdt/sph lucy), evaluated at the force
+   evaluation of step n+1: positions x(n+1), velocities v(n+1/2), the ones fix sph drifted the
+   positions with. So the pressure at x(n+1) is that of rho(n+1), as a summation density's is.
+   Fix sph's own kicks (rho(n+1/2) = rho(n) + dt/2 drho(x(n), vest(n)) before the pressure,
+   the other half after it; dcmdt/sph ... nodrho leaves them nothing to add) give the pressure a
+   density half a step behind the positions, and with vest an acoustic mode of frequency w
+   grows at w^2 dt / 4 in the energy's rate (a linear oscillator's analysis,
+   benchmarks/continuity_step.py), which only a viscous damping above that rate holds: the
+   instability measured in 2 (finding 1), c0^2 dt <~ 12 nu. The update with the drift is the
+   leapfrog of the pair (x, rho): the oscillator is neutral, and the viscosity damps it. No
+   update at a run's set-up (only at a step), so a restart or a second run command does not
+   move the density. Walls (no pair_coeff I I) keep their rho; their velocity and SPH mass
+   enter the fluid's rate. */
 
 #include "dcmdt_pair.h"
 
@@ -32,6 +49,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <vector>
 
 using namespace LAMMPS_NS;
 
@@ -56,7 +74,9 @@ class PairDcmdtRhosum : public dcmdt::PairBase {
     const int newton_pair = force->newton_pair;
     const int inum = list->inum;
     const int *ilist = list->ilist;
-    if (nstep != 0 && (update->ntimestep % nstep) == 0) {
+    if (continuity) {
+      continuity_step(x, rho, type, mass, nlocal, nall, newton_pair, inum, ilist);
+    } else if (nstep != 0 && (update->ntimestep % nstep) == 0) {
       for (int ii = 0; ii < inum; ii++) {
         const int i = ilist[ii];
         rho[i] = mass[type[i]] * self[type[i]];
@@ -105,9 +125,10 @@ class PairDcmdtRhosum : public dcmdt::PairBase {
   }
   void settings(int narg, char **arg) override
   {
-    if (narg < 1 || narg > 2 || (narg == 2 && strcmp(arg[1], "quartic") != 0
+    continuity = narg == 2 && strcmp(arg[1], "continuity") == 0;
+    if (narg < 1 || narg > 2 || (narg == 2 && !continuity && strcmp(arg[1], "quartic") != 0
                                  && strcmp(arg[1], "wendland") != 0))
-      error->all(FLERR, "pair_style dcmdt/rhosum NSTEP [quartic|wendland]");
+      error->all(FLERR, "pair_style dcmdt/rhosum NSTEP [quartic|wendland|continuity]");
     nstep = utils::inumeric(FLERR, arg[0], false, lmp);
     wendland = narg == 2 && strcmp(arg[1], "wendland") == 0;
   }
@@ -137,6 +158,51 @@ class PairDcmdtRhosum : public dcmdt::PairBase {
     if (i == j) self[i] = (wendland ? 3.3422538049298023 : 2.1541870227086614782) / (h * h * h);
     return cut[i][j];
   }
+  // continuity: rho_i(n+1) = rho_i(n) + dt sum_j m_j (v_i - v_j) . grad W_ij, the velocities the
+  // half-kicked v(n+1/2) of the force evaluation at x(n+1), Lucy's gradient of support h: the
+  // density is updated with the drift, as the positions are, so the pressure at x(n+1) is that
+  // of rho(n+1) (fix sph's kicks use rho(n+1/2) and vest, which grows acoustic modes at
+  // omega^2 dt / 4)
+  void continuity_step(double **x, double *rho, const int *type, const double *mass, int nlocal,
+                       int nall, int newton_pair, int inum, const int *ilist)
+  {
+    double **v = atom->v;
+    rate.assign(nall, 0.0);
+    for (int ii = 0; ii < inum; ii++) {
+      const int i = ilist[ii];
+      const int itype = type[i];
+      const double mi = mass[itype];
+      const int *jlist = list->firstneigh[i];
+      const int jnum = list->numneigh[i];
+      for (int jj = 0; jj < jnum; jj++) {
+        const int j = jlist[jj] & NEIGHMASK;
+        const int jtype = type[j];
+        const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
+        const double rsq = dx * dx + dy * dy + dz * dz;
+        if (rsq < cutsq[itype][jtype]) {
+          const double h = cut[itype][jtype];
+          const double ihh = 1.0 / h;
+          const double ihsq_ = ihh * ihh;
+          double wfd = h - sqrt(rsq);
+          wfd = -25.066903536973515383e0 * wfd * wfd * ihsq_ * ihsq_ * ihsq_ * ihh;
+          const double dvdr = dx * (v[i][0] - v[j][0]) + dy * (v[i][1] - v[j][1])
+                              + dz * (v[i][2] - v[j][2]);
+          rate[i] += mass[jtype] * dvdr * wfd;
+          if (newton_pair || j < nlocal) rate[j] += mi * dvdr * wfd;
+        }
+      }
+    }
+    phase = 1;
+    if (newton_pair) comm->reverse_comm(this);
+    phase = 0;
+    if (!update->setupflag) {
+      const double dt = update->dt;
+      for (int ii = 0; ii < inum; ii++) {
+        const int i = ilist[ii];
+        if (self[type[i]] != 0.0) rho[i] += dt * rate[i];
+      }
+    }
+  }
   int pack_forward_comm(int n, int *list_, double *buf, int, int *) override
   {
     const double *rho = atom->rho;
@@ -150,18 +216,19 @@ class PairDcmdtRhosum : public dcmdt::PairBase {
   }
   int pack_reverse_comm(int n, int first_, double *buf) override
   {
-    const double *rho = atom->rho;
+    const double *rho = phase ? rate.data() : atom->rho;
     for (int i = 0; i < n; i++) buf[i] = rho[first_ + i];
     return n;
   }
   void unpack_reverse_comm(int n, int *list_, double *buf) override
   {
-    double *rho = atom->rho;
+    double *rho = phase ? rate.data() : atom->rho;
     for (int i = 0; i < n; i++) rho[list_[i]] += buf[i];
   }
  private:
   int nstep = 1;
-  int wendland = 0;
+  int wendland = 0, continuity = 0, phase = 0;
+  std::vector<double> rate;
   double **cut = nullptr, **ih = nullptr, **ihsq = nullptr;
   double *self = nullptr;
 };

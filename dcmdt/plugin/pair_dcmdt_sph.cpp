@@ -1,7 +1,7 @@
 /* dcmdt: the fluid momentum of sph/taitwater/morris (3d) with a choice of kernel, as a LAMMPS
    plugin pair style (docs/engine.md 7).
 
-   pair_style dcmdt/sph KERNEL [hydro GX GY GZ C]     KERNEL: lucy | wendland
+   pair_style dcmdt/sph KERNEL [hydro GX GY GZ C [surface ...]] [nodrho]   KERNEL: lucy | wendland
    pair_coeff I J rho0 c0 eta_Morris h
 
    Tait pressure p = B ((rho/rho0)^7 - 1), B = c0^2 rho0 / 7; pressure force
@@ -32,7 +32,11 @@
    0-300 Pa, about 1e3 x its viscous stresses, so at rest it holds a yield stress and a pipe of
    it, loaded by its own weight, barely flows (measured). Subtracting the hydrostatic part
    leaves the dynamic pressure, of the order of the flow's stresses. Without `hydro`, p_h = 0
-   and the arithmetic is the stock style's (x - 0.0 is x). */
+   and the arithmetic is the stock style's (x - 0.0 is x).
+
+   `nodrho`: the style leaves atom->drho as it is (0 after LAMMPS clears it), so fix sph's
+   density kicks add nothing: the density is then dcmdt/rhosum's `continuity` update, which
+   takes the drift's velocity (pair_dcmdt_rhosum.cpp). */
 
 #include "dcmdt_pair.h"
 
@@ -169,19 +173,23 @@ class PairDcmdtSph : public dcmdt::PairBase {
     }
     for (int k = 0; k < nall; k++) {
       const Out &o = out[k];
-      f[k][0] = o.fx; f[k][1] = o.fy; f[k][2] = o.fz; drho[k] = o.drho; desph[k] = o.desph;
+      f[k][0] = o.fx; f[k][1] = o.fy; f[k][2] = o.fz; desph[k] = o.desph;
+      if (!nodrho) drho[k] = o.drho;
     }
     if (vflag_fdotr) virial_fdotr_compute();
   }
   void settings(int narg, char **arg) override
   {
+    // `nodrho` (last): the density rate is left to dcmdt/rhosum's continuity update
+    nodrho = narg > 1 && strcmp(arg[narg - 1], "nodrho") == 0;
+    if (nodrho) narg--;
     if ((narg != 1 && narg != 6 && narg != 10 && narg != 12)
         || (strcmp(arg[0], "lucy") != 0 && strcmp(arg[0], "wendland") != 0)
         || (narg >= 6 && strcmp(arg[1], "hydro") != 0)
         || (narg >= 10 && strcmp(arg[6], "surface") != 0)
         || (narg == 12 && strcmp(arg[10], "break") != 0))
       error->all(FLERR, "pair_style dcmdt/sph lucy|wendland "
-                 "[hydro GX GY GZ C [surface BIN LAYER OFFSET [break X]]]");
+                 "[hydro GX GY GZ C [surface BIN LAYER OFFSET [break X]]] [nodrho]");
     wendland = strcmp(arg[0], "wendland") == 0;
     hydro = narg >= 6;
     for (int k = 0; k < 3; k++) g[k] = hydro ? utils::numeric(FLERR, arg[2 + k], false, lmp) : 0.0;
@@ -232,7 +240,7 @@ class PairDcmdtSph : public dcmdt::PairBase {
     return cut[i][j];
   }
  private:
-  int wendland = 0, hydro = 0, surface = 0;
+  int wendland = 0, hydro = 0, surface = 0, nodrho = 0;
   double g[3] = {0.0, 0.0, 0.0}, level = 0.0;
   // `surface BIN LAYER OFFSET`: the level follows the fluid's own free surface along x. The
   // axis is cut into bins of about BIN (a whole number of them across a periodic box); in each
