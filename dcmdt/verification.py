@@ -172,8 +172,14 @@ def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings:
     th = 2 * math.pi * np.arange(ppr) / ppr
     wall = np.array([(i * r0, Rp * math.cos(a), Rp * math.sin(a))
                      for i in range(length_rings) for a in th])
-    squeeze = 1.0 + (fl.gravity_m_s2 * R / nm.c0_m_s ** 2 if gravity else 0.0)
+    # loaded by its weight, the summation fluid starts compressed by g R / c0^2 in its mass;
+    # the continuity fluid's density is its own state: it starts hydrostatic below the top
+    continuity = nm.density == "continuity"
+    squeeze = 1.0 + (fl.gravity_m_s2 * R / nm.c0_m_s ** 2 if gravity and not continuity else 0.0)
     fluid_mass = fl.rho0_kg_m3 * s * s * sx * p.numerics.fluid_mass_factor * squeeze
+    rho_fluid = (geo.hydrostatic_density(fluid[:, 2], R, fl.rho0_kg_m3, nm.c0_m_s,
+                                         fl.gravity_m_s2)
+                 if gravity and continuity else np.full(len(fluid), fl.rho0_kg_m3))
     wall_mass = fl.rho0_kg_m3 * (2 * math.pi * Rp / ppr * r0) * rc   # = lammps_input.wall_sph_mass
     classes = rheology.classes_for(p)
     n_types = 4 + (classes.n - 1 if classes else 0)
