@@ -196,29 +196,34 @@ def test_interrupted_run_resumes_to_the_same_result(slow_run, runs_dir):
         assert abs(va.mean() - vb.mean()) < 0.001
 
 
-def test_resumed_one_rank_run_is_bit_identical(runs_dir):
+@pytest.mark.parametrize("density", ["summation", "continuity"])
+def test_resumed_one_rank_run_is_bit_identical(runs_dir, density):
     """On one rank a run killed after a checkpoint and resumed writes exactly the frames of the
     uninterrupted run (checkpoints on drive refresh steps, no `balance`: docs/engine.md).
-    Before that, a resume moved the peak wall shear of a 2 s workflow run by 30 %."""
+    Before that, a resume moved the peak wall shear of a 2 s workflow run by 30 %. The
+    continuity density is the fluid's state in the restart file and is not updated at the
+    resumed run's set-up (dcmdt/plugin/pair_dcmdt_rhosum.cpp): the same holds for it."""
     import gzip
     args = ["--profile", "test", "--speed", "fast", "--duration", "1.0",
-            "--set", "run.checkpoint_interval_s=0.25", "--ranks", "1"]
+            "--set", "run.checkpoint_interval_s=0.25", "--ranks", "1",
+            "--set", f"numerics.consistent.density={density}"]
     # the reference on one core while the interrupted run goes on the other (independent runs)
-    ref_proc = start_simulation(runs_dir / "bit_ref", *args)
-    out = runs_dir / "bit_resumed"
+    ref_proc = start_simulation(runs_dir / f"bit_ref_{density}", *args)
+    out = runs_dir / f"bit_resumed_{density}"
     n = resolve(load_config("test")).numerics
     settle = round(n.settle_s / n.dt_s)
     # beyond the first post-settling checkpoint: the resume starts during the wave
     _kill_after_checkpoint(out, args, settle + 10)
     assert ref_proc.wait(timeout=1800) == 0
-    ref = json.loads((runs_dir / "bit_ref" / "run.json").read_text())
+    ref_dir = runs_dir / f"bit_ref_{density}"
+    ref = json.loads((ref_dir / "run.json").read_text())
     assert settle == _settle_steps(ref)
     resumed = simulate(out, *args, "--resume")
     assert resumed["resumed_from_step"] > _settle_steps(ref)
-    names = sorted(p.name for p in (runs_dir / "bit_ref" / "frames").glob("*.gz"))
+    names = sorted(p.name for p in (ref_dir / "frames").glob("*.gz"))
     assert names == sorted(p.name for p in (out / "frames").glob("*.gz")) and len(names) > 4
     for name in names:
-        a = gzip.decompress((runs_dir / "bit_ref" / "frames" / name).read_bytes())
+        a = gzip.decompress((ref_dir / "frames" / name).read_bytes())
         b = gzip.decompress((out / "frames" / name).read_bytes())
         assert a == b, name
 
