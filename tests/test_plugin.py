@@ -483,3 +483,25 @@ def test_continuity_density_takes_the_drift_velocity(tmp_path, ranks):
     vest = v0 + dt * f0 / m
     for wrong in (change(x1, vest), change(x0, v_half)):
         assert np.abs(got - wrong).max() > tol
+
+
+def test_continuity_numerics_write_the_drift_update_and_its_coefficients():
+    """`numerics.consistent.density: continuity`: the density style is the plugin's update with
+    the drift, at the momentum's support, fix sph's kicks emptied (`nodrho`), and the Morris
+    coefficient is the profile's continuity entry (config/profiles/test.yaml), not the
+    summation's: the continuity fluid with the summation's HIVIS coefficient acts as about
+    1.5 x HIVIS (docs/engine.md 2)."""
+    p = resolve(load_config("test", {"run": {"fluid": "HIVIS"},
+                                     "numerics": {"consistent": {"density": "continuity"}}}))
+    lines = pair_section(p, 0.0)
+    style = lines[0].split()
+    assert style[style.index("dcmdt/rhosum") + 1:][:2] == ["1", "continuity"]
+    assert "nodrho" in style and style.index("nodrho") > style.index("dcmdt/sph")
+    rho = [l for l in lines[1:] if " dcmdt/rhosum " in l]
+    assert len(rho) == 4 and all(float(l.split()[-1]) == float(f"{p.numerics.h_m:.6e}")
+                                 for l in rho)
+    sph = [l for l in lines if " dcmdt/sph " in l and l.startswith("pair_coeff")]
+    assert [float(v) for v in sph[0].split()[-2:]] == [float(f"{0.04485:.6e}"),
+                                                       float(f"{p.numerics.h_m:.6e}")]
+    summed = resolve(load_config("test", {"run": {"fluid": "HIVIS"}}))
+    assert summed.numerics.morris_viscosity_pa_s == 0.07338
