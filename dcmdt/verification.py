@@ -173,13 +173,11 @@ def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings:
     wall = np.array([(i * r0, Rp * math.cos(a), Rp * math.sin(a))
                      for i in range(length_rings) for a in th])
     # loaded by its weight, the summation fluid starts compressed by g R / c0^2 in its mass;
-    # the continuity fluid's density is its own state: it starts hydrostatic below the top
-    continuity = nm.density == "continuity"
-    squeeze = 1.0 + (fl.gravity_m_s2 * R / nm.c0_m_s ** 2 if gravity and not continuity else 0.0)
+    # the continuity fluid at its hydrostatic density below the top (_start_density)
+    rho_fluid = _start_density(p, fluid[:, 2], R if gravity else None)
+    squeeze = 1.0 + (fl.gravity_m_s2 * R / nm.c0_m_s ** 2
+                     if gravity and nm.density != "continuity" else 0.0)
     fluid_mass = fl.rho0_kg_m3 * s * s * sx * p.numerics.fluid_mass_factor * squeeze
-    rho_fluid = (geo.hydrostatic_density(fluid[:, 2], R, fl.rho0_kg_m3, nm.c0_m_s,
-                                         fl.gravity_m_s2)
-                 if gravity and continuity else np.full(len(fluid), fl.rho0_kg_m3))
     wall_mass = fl.rho0_kg_m3 * (2 * math.pi * Rp / ppr * r0) * rc   # = lammps_input.wall_sph_mass
     classes = rheology.classes_for(p)
     n_types = 4 + (classes.n - 1 if classes else 0)
@@ -305,6 +303,16 @@ def damped_cosine_fit(t: np.ndarray, y: np.ndarray, omega_guess: float) -> dict:
             "explained": float(1.0 - r / float(((y - y.mean()) ** 2).sum()))}
 
 
+def _start_density(p: SimulationParams, z: np.ndarray, level_m: float | None) -> np.ndarray:
+    """The fluid's starting density in a verification flow: rho0, or, for the continuity
+    density (the fluid's own state, which no summation resets) loaded by its weight (a level
+    given, gravity along -z), the Tait density of the hydrostatic pressure below the level."""
+    fl, nm = p.fluid, p.numerics
+    if nm.density != "continuity" or level_m is None:
+        return np.full(len(z), fl.rho0_kg_m3)
+    return geo.hydrostatic_density(z, level_m, fl.rho0_kg_m3, nm.c0_m_s, fl.gravity_m_s2)
+
+
 def standing_wave(p: SimulationParams, wavelength_cells: int = 40, depth_cells: int = 14,
                   width_cells: int = 5, amplitude_m_s: float = 0.1, duration_s: float = 1.2,
                   ranks: int = 1, workdir: Path | None = None) -> dict:
@@ -335,12 +343,10 @@ def standing_wave(p: SimulationParams, wavelength_cells: int = 40, depth_cells: 
     wall = np.column_stack([(wx.ravel() + 0.5) * s, (wy.ravel() + 0.5) * s,
                             np.full(wx.size, z_wall)])
     # the summation fluid starts compressed by its mean hydrostatic load, g (H / 2) / c0^2, in
-    # its mass; the continuity fluid's density is its own state: it starts hydrostatic
-    continuity = nm.density == "continuity"
+    # its mass; the continuity fluid at its hydrostatic density (_start_density)
+    rho_fluid = _start_density(p, fluid[:, 2], H)
     fluid_mass = p.numerics.fluid_particle_mass_kg(fl.rho0_kg_m3) * (
-        1.0 if continuity else 1.0 + 0.5 * grav * H / nm.c0_m_s ** 2)
-    rho_fluid = (geo.hydrostatic_density(fluid[:, 2], H, fl.rho0_kg_m3, nm.c0_m_s, grav)
-                 if continuity else np.full(len(fluid), fl.rho0_kg_m3))
+        1.0 if nm.density == "continuity" else 1.0 + 0.5 * grav * H / nm.c0_m_s ** 2)
     wall_mass = fl.rho0_kg_m3 * s * s * rc        # as lammps_input.wall_sph_mass: area x rc
     data = ["standing wave (SI units)", "", f"{len(fluid) + len(wall)} atoms", "4 atom types", "",
             f"0 {L:.8g} xlo xhi", f"0 {Ly:.8g} ylo yhi",

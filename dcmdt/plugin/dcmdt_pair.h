@@ -11,9 +11,21 @@
 #include "memory.h"
 #include "pair.h"
 
+#include <cmath>
+
 #include <vector>
 
 namespace dcmdt {
+
+// Lucy's kernel gradient over r, dW/dr / r = LUCY_WFD (h - r)^2 / h^7 (the constant and the
+// arithmetic of sph/taitwater/morris, so that dcmdt/sph's forces are the stock style's to the
+// bit); dcmdt/rhosum's continuity rate takes the same gradient
+constexpr double LUCY_WFD = -25.066903536973515383e0;
+inline double lucy_wfd(double rsq, double h, double ih, double ihsq)
+{
+  const double d = h - sqrt(rsq);
+  return LUCY_WFD * d * d * ihsq * ihsq * ihsq * ih;
+}
 
 class PairBase : public LAMMPS_NS::Pair {
  public:

@@ -180,11 +180,8 @@ class PairDcmdtRhosum : public dcmdt::PairBase {
         const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
         const double rsq = dx * dx + dy * dy + dz * dz;
         if (rsq < cutsq[itype][jtype]) {
-          const double h = cut[itype][jtype];
-          const double ihh = 1.0 / h;
-          const double ihsq_ = ihh * ihh;
-          double wfd = h - sqrt(rsq);
-          wfd = -25.066903536973515383e0 * wfd * wfd * ihsq_ * ihsq_ * ihsq_ * ihh;
+          const double wfd = dcmdt::lucy_wfd(rsq, cut[itype][jtype], ih[itype][jtype],
+                                             ihsq[itype][jtype]);
           const double dvdr = dx * (v[i][0] - v[j][0]) + dy * (v[i][1] - v[j][1])
                               + dz * (v[i][2] - v[j][2]);
           rate[i] += mass[jtype] * dvdr * wfd;

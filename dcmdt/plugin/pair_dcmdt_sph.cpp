@@ -139,11 +139,13 @@ class PairDcmdtSph : public dcmdt::PairBase {
           const double h = cut_i[jtype];
           const double ih = 1.0 / h;
           const double ihsq = ih * ih;
-          double wfd = h - sqrt(rsq);
-          if (wendland)
+          double wfd;
+          if (wendland) {
+            wfd = h - sqrt(rsq);
             wfd = -66.845076098596053812e0 * wfd * wfd * wfd * ihsq * ihsq * ihsq * ihsq;
-          else
-            wfd = -25.066903536973515383e0 * wfd * wfd * ihsq * ihsq * ihsq * ih;
+          } else {
+            wfd = dcmdt::lucy_wfd(rsq, h, ih, ihsq);
+          }
           const double fj = aj.p;
           const double velx = vxtmp - aj.vx;
           const double vely = vytmp - aj.vy;
