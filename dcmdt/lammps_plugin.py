@@ -161,8 +161,9 @@ def require(kernel: str, hydrostatic_subtraction: bool = False,
         raise ValueError(f"{what} needs the compiled dcmdt plugin, which is not available: "
                          f"{why}. Make a C++ compiler (g++ or clang++) available, or run on the "
                          "stock SPH styles, Lucy's kernel without the hydrostatic subtraction "
-                         "(--set numerics.consistent.kernel=lucy --set "
-                         "numerics.consistent.hydrostatic_subtraction=false; the fluid then "
+                         "with the summation density (--set numerics.consistent.kernel=lucy --set "
+                         "numerics.consistent.hydrostatic_subtraction=false --set "
+                         "numerics.consistent.density=summation; the fluid then "
                          "holds a yield stress under its weight, docs/engine.md section 7)")
 
 
