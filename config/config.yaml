@@ -85,9 +85,13 @@ numerics:
                                      # of the fluid that left it: a standing wave creeps
                                      # instead of oscillating); `surface`, the fluid's own
                                      # surface along the axis, found at every step (the
-                                     # standing wave within 3 % of theory; an option, not yet
-                                     # the default: docs/engine.md 7, "A free surface below
-                                     # the level")
+                                     # standing wave within 3 % of theory, but the surface's
+                                     # weight loads the bulk: a yield stress); `traction`, the
+                                     # fixed level while settling, then a weightless fluid whose
+                                     # free surface carries its weight as a potential (an
+                                     # option, not yet the default: docs/engine.md 7, "The free
+                                     # surface's weight as a potential")
+    # traction_softness_over_spacing: 3.0   # `traction`: the soft maximum's height scale
   paper:
     c0_m_s: 0.1
     density: summation               # sph/rhosum with h_density

@@ -59,7 +59,8 @@ definitions:
       density_bound: {type: number, exclusiveMinimum: 0}
       core_range_over_spacing: {type: number, minimum: 0, maximum: 0.9}
       hydrostatic_subtraction: {type: boolean}
-      hydrostatic_level: {enum: [fixed, surface]}
+      hydrostatic_level: {enum: [fixed, surface, traction]}
+      traction_softness_over_spacing: {type: number, exclusiveMinimum: 0, maximum: 10}
       kernel: {enum: [lucy, wendland]}
 properties:
   geometry:

@@ -29,7 +29,8 @@ CANDIDATE_FACTORS = (1.0, 0.7, 0.5, 0.35)
 # again (3 minutes at paper resolution)
 NOT_IN_THE_KEY = ("morris_viscosity_pa_s", "morris_from_config", "morris_effective_pa_s",
                   "settle_s", "settle_damping_per_s", "density_bound", "drive_refresh_steps",
-                  "hydrostatic_initial_density", "hydrostatic_level")
+                  "hydrostatic_initial_density", "hydrostatic_level",
+                  "traction_softness_over_spacing")
 
 
 def _key(p: SimulationParams) -> str:

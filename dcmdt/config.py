@@ -298,8 +298,12 @@ class NumericsParams:
     hydrostatic_subtraction: bool = False
     # the level of that subtraction: `fixed`, the fluid's initial free surface; `surface`, its
     # own free surface along the axis, found at every force evaluation (docs/engine.md 7, "A
-    # free surface below the level")
+    # free surface below the level"); `traction`, the fixed level while settling, then a
+    # weightless fluid whose free surface carries its weight as a potential of the particles
+    # (docs/engine.md 7, "The free surface's weight as a potential")
     hydrostatic_level: str = "fixed"
+    # `traction`: the soft maximum's height scale, in fluid spacings
+    traction_softness_over_spacing: float = 3.0
 
     def fluid_particle_mass_kg(self, rho0_kg_m3: float) -> float:
         return rho0_kg_m3 * self.fluid_spacing_m ** 3 * self.fluid_mass_factor
@@ -539,13 +543,14 @@ def resolve(cfg: Mapping, for_run: bool = True) -> SimulationParams:
         kernel=nset.get("kernel", "lucy"),
         fluid_mass_factor=_fluid_mass_factor(nset),
         hydrostatic_subtraction=bool(nset.get("hydrostatic_subtraction", False)),
-        hydrostatic_level=nset.get("hydrostatic_level", "fixed"))
+        hydrostatic_level=nset.get("hydrostatic_level", "fixed"),
+        traction_softness_over_spacing=nset.get("traction_softness_over_spacing", 3.0))
     if numerics.hydrostatic_level != "fixed" and not numerics.hydrostatic_subtraction:
         raise ConfigError(
             f"config key 'numerics.{run_cfg['numerics']}.hydrostatic_level' has value "
             f"{numerics.hydrostatic_level!r} with hydrostatic_subtraction false; allowed: "
-            "'fixed', or 'surface' with hydrostatic_subtraction true (it is that subtraction's "
-            "level)")
+            "'fixed', or 'surface' or 'traction' with hydrostatic_subtraction true (it is that "
+            "subtraction's level)")
     for key, value, off in (("kernel", numerics.kernel, "lucy"),
                             ("hydrostatic_subtraction", numerics.hydrostatic_subtraction, False)):
         if value != off and (numerics.viscosity != "morris" or (

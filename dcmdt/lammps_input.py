@@ -129,6 +129,12 @@ def neighbor_line(n) -> str:
 SURFACE_BIN_OVER_SPACING = 4.0
 SURFACE_LAYER_OVER_SPACING = 0.5
 SURFACE_OFFSET_OVER_SPACING = -0.5
+# `hydrostatic_level: traction`: the rest level is the mean of the bins' surfaces, half a
+# spacing above their top layers' centres; the surface area of a bin is counted in columns of
+# one spacing; the rest state is written here (relative to the run's working directory)
+TRACTION_OFFSET_OVER_SPACING = 0.5
+TRACTION_CELL_OVER_SPACING = 1.0
+TRACTION_REST_FILE = "traction_rest.txt"
 
 
 def surface_level(x_m: np.ndarray, height_m: np.ndarray, rho: np.ndarray, rho0: float,
@@ -163,10 +169,13 @@ def surface_level(x_m: np.ndarray, height_m: np.ndarray, rho: np.ndarray, rho0: 
 
 
 def pair_section(p: SimulationParams, level_m: float | None = None,
-                 surface_break_m: float | None = None) -> list[str]:
+                 surface_break_m: float | None = None, rest_step: int = 0,
+                 rest_file: str = TRACTION_REST_FILE) -> list[str]:
     """pair_style and pair_coeff lines of the fluid model (shared with dcmdt.verification).
     With the level following the surface, `surface_break_m` is an axial position the level is
     never interpolated across (the DCM's flexure weir: the lumen's and the tank's surfaces).
+    With the traction, `rest_step` is the step its rest state is frozen at (the end of
+    settling) and `rest_file` where it is kept for a resumed run.
     With shear-thinning rheology every viscosity class is a fluid type; a pair of classes
     interacts with the harmonic mean of their coefficients, and the wall's no-slip drag
     follows the class's viscosity."""
@@ -187,15 +196,22 @@ def pair_section(p: SimulationParams, level_m: float | None = None,
     if n.hydrostatic_subtraction and level_m is not None and fluid.gravity_m_s2 > 0:
         gv = " ".join(f"{fluid.gravity_m_s2 * c:.9g}" for c in fluid.gravity_direction)
         hydro = f" hydro {gv} {fluid.gravity_m_s2 * level_m:.9g}"
-        if n.hydrostatic_level == "surface":
+        if n.hydrostatic_level in ("surface", "traction"):
             # the level found from the fluid itself: bins of SURFACE_BIN_OVER_SPACING spacings
             # along the axis, the mean height of each bin's top layer (within half a spacing
             # of its highest particle), the level half a spacing below those centres
+            # (`traction`: half a spacing above them, the fluid's surface, whose mean over the
+            # bins is the rest level frozen at `rest_step`; the traction's bins are these)
             s = n.fluid_spacing_m
+            traction = n.hydrostatic_level == "traction"
+            offset = TRACTION_OFFSET_OVER_SPACING if traction else SURFACE_OFFSET_OVER_SPACING
             hydro += (f" surface {SURFACE_BIN_OVER_SPACING * s:.9g} {SURFACE_LAYER_OVER_SPACING * s:.9g}"
-                      f" {SURFACE_OFFSET_OVER_SPACING * s:.9g}")
+                      f" {offset * s:.9g}")
             if surface_break_m is not None:
                 hydro += f" break {surface_break_m:.9g}"
+            if traction:
+                hydro += (f" traction {int(rest_step)} {n.traction_softness_over_spacing * s:.9g}"
+                          f" {TRACTION_CELL_OVER_SPACING * s:.9g} {rest_file}")
     continuity = n.density == "continuity"
     if n.kernel != "lucy" or n.hydrostatic_subtraction or continuity:  # config.resolve: Morris
         lammps_plugin.require(n.kernel, n.hydrostatic_subtraction, continuity)
@@ -370,7 +386,9 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
           f"bond_coeff {geo.BOND_AXIAL} {m.k_bond_n_m / 2:.6g} "
           f"{particles.bond_length_m[geo.BOND_AXIAL]:.7g}",
           "special_bonds lj/coul 1.0 1.0 1.0"]
-    L += pair_section(p, particles.fluid_level_z_m, p.geometry.weir_x_m)
+    L += pair_section(p, particles.fluid_level_z_m, p.geometry.weir_x_m,
+                      rest_step=plan.settle_steps,
+                      rest_file=f"checkpoints/{TRACTION_REST_FILE}")
     L += [neighbor_line(n),
           "neigh_modify every 1 delay 0 check yes exclude type 2 2 exclude type 2 3 "
           "exclude type 2 4 exclude type 3 3 exclude type 3 4 exclude type 4 4",

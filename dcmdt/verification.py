@@ -362,7 +362,8 @@ def standing_wave(p: SimulationParams, wavelength_cells: int = 40, depth_cells: 
     cosh_kH = math.cosh(k * H)
     lines = ["units si", "atom_style sph", "boundary p p f", "atom_modify map array",
              "read_data wave.data", "comm_modify vel yes"]
-    lines += lammps_plugin.load_lines() + lammps_input.pair_section(p, H)
+    # the traction's rest state frozen at the end of the settling, before the wave is started
+    lines += lammps_plugin.load_lines() + lammps_input.pair_section(p, H, rest_step=4 * stage)
     lines += [lammps_input.neighbor_line(nm), "neigh_modify exclude type 4 4",
               "group fluid type 1", f"timestep {dt:.10g}", "fix integrate fluid sph",
               f"fix weight fluid gravity {grav} vector 0 0 -1"]

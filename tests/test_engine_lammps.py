@@ -196,17 +196,21 @@ def test_interrupted_run_resumes_to_the_same_result(slow_run, runs_dir):
         assert abs(va.mean() - vb.mean()) < 0.001
 
 
-@pytest.mark.parametrize("density", ["summation", "continuity"])
+@pytest.mark.parametrize("density", ["summation", "continuity", "traction"])
 def test_resumed_one_rank_run_is_bit_identical(runs_dir, density):
     """On one rank a run killed after a checkpoint and resumed writes exactly the frames of the
     uninterrupted run (checkpoints on drive refresh steps, no `balance`: docs/engine.md).
     Before that, a resume moved the peak wall shear of a 2 s workflow run by 30 %. The
     continuity density is the fluid's state in the restart file and is not updated at the
-    resumed run's set-up (dcmdt/plugin/pair_dcmdt_rhosum.cpp): the same holds for it."""
+    resumed run's set-up (dcmdt/plugin/pair_dcmdt_rhosum.cpp): the same holds for it. With
+    `hydrostatic_level: traction` (summation density) the rest state frozen at the end of
+    settling is read back from checkpoints/traction_rest.txt: a resumed run that froze it
+    again from the fluid as it is then would not be the uninterrupted run."""
     import gzip
+    sets = ({"traction": "numerics.consistent.hydrostatic_level=traction"}.get(density)
+            or f"numerics.consistent.density={density}")
     args = ["--profile", "test", "--speed", "fast", "--duration", "1.0",
-            "--set", "run.checkpoint_interval_s=0.25", "--ranks", "1",
-            "--set", f"numerics.consistent.density={density}"]
+            "--set", "run.checkpoint_interval_s=0.25", "--ranks", "1", "--set", sets]
     # the reference on one core while the interrupted run goes on the other (independent runs)
     ref_proc = start_simulation(runs_dir / f"bit_ref_{density}", *args)
     out = runs_dir / f"bit_resumed_{density}"
@@ -226,6 +230,9 @@ def test_resumed_one_rank_run_is_bit_identical(runs_dir, density):
         a = gzip.decompress((ref_dir / "frames" / name).read_bytes())
         b = gzip.decompress((out / "frames" / name).read_bytes())
         assert a == b, name
+    if density == "traction":
+        log = out / f"log.{resumed['resumed_from_step']}.lammps"   # the resumed part's
+        assert "rest state read from" in log.read_text()
 
 
 def test_unstable_run_stops_with_cause_step_and_remedy(runs_dir):

@@ -209,10 +209,11 @@ def test_compiled_lucy_momentum_gives_the_stock_forces_to_the_last_bit(wave_run)
 
 def _one_evaluation_at_rest(tmp_path, name: str, boundary: str, box: list[str],
                             pair_style: str, s: float, m: float, rho0: float, c0: float,
-                            H: float):
+                            H: float, before: tuple[str, ...] = ()):
     """One force evaluation of the plugin's `dcmdt/rhosum 1 ...` + `dcmdt/sph ...` on a simple
     cubic lattice of spacing s (made by the `box` lines) jittered by 0.1 s (seed 2026), at
-    rest: the positions, the densities and the forces LAMMPS used, in id order."""
+    rest (after the input lines `before`): the positions, the densities and the forces LAMMPS
+    used, in id order."""
     lib, why = lammps_plugin.library()
     assert lib is not None, why
     dump = tmp_path / f"{name}.txt"
@@ -223,7 +224,7 @@ def _one_evaluation_at_rest(tmp_path, name: str, boundary: str, box: list[str],
         "comm_modify vel yes", f"neighbor {0.1 * H} bin", pair_style,
         f"pair_coeff 1 1 dcmdt/rhosum {H:.17g}",
         f"pair_coeff 1 1 dcmdt/sph {rho0} {c0} 0.026 {H:.17g}",
-        "compute rho all sph/rho/atom", "run 0",
+        "compute rho all sph/rho/atom", *before, "run 0",
         f"write_dump all custom {dump.name} id x y z c_rho fx fy fz modify sort id "
         "format float %.17g", ""]))
     proc = subprocess.run(lammps_env.command(f"{name}.lmp", f"{name}.log", 1), cwd=tmp_path,
@@ -415,6 +416,108 @@ def test_surface_level_follows_each_side_of_its_break(tmp_path):
     assert np.abs(f_edge - f_ref).max() > 1e-2 * scale
     f_flat, _ = reference(level, np.zeros_like(slope))   # the jitter's slope: small, seen
     assert np.abs(f_flat - f_ref).max() > 1e-5 * scale
+
+
+@pytest.mark.lammps
+def test_surface_traction_is_the_gradient_of_its_potential(tmp_path):
+    """`hydro ... surface BIN LAYER OFFSET traction STEP SOFT CELL FILE` against its statement
+    evaluated here. A jittered block of fluid, 5 layers, periodic in x (two bins of 4 spacings)
+    and y; a first evaluation at step 0 freezes the rest state (STEP = 0) and writes it; the
+    fluid of one bin is then lifted by a quarter spacing (a crest) and the forces evaluated
+    again. The rest state in FILE must be the statement's at the first positions: per bin the
+    soft maximum L_b = Z + SOFT ln sum_i phi_b(x_i) exp((z_i - Z) / SOFT) (phi_b the hat
+    functions of the bin centres), the stiffness K_b = rho0 g x the bin's columns of CELL x
+    CELL holding fluid, the rest level the mean of the bins' surface levels (top-layer mean +
+    OFFSET). The forces must then be the pair sum with h = rho0 g (level - z) unclipped, the
+    weight cancelled for every particle (-m rho0 g / rho), and -grad U of
+    U = 1/2 sum_b K_b (eta_b - L_b)^2 taken here by central differences of U itself (not of
+    the plugin's analytic gradient): 1e-6 of the largest force. The traction moves the forces
+    by more than 100x that tolerance (checked), and sums to the weight of the fluid lifted above
+    the rest level, -sum_b K_b (eta_b - L_b)."""
+    s, rho0, c0, grav = 0.004, 1017.0, 5.0, 9.81
+    H, m = 2.4 * s, rho0 * s ** 3
+    b_len, layer, offset = 4 * s, 0.5 * s, 0.5 * s
+    soft, cell = 3 * s, s
+    Lx, Ly = 8 * s, 6 * s
+    rest = tmp_path / "rest.txt"
+    first = tmp_path / "first.txt"
+    x, rho, force = _one_evaluation_at_rest(
+        tmp_path, "trac", "p p f",
+        ["region box block 0 8 0 6 -1 9", "create_box 1 box",
+         "region fill block 0 8 0 6 -0.5 4.5", "create_atoms 1 region fill"],
+        f"pair_style hybrid/overlay dcmdt/rhosum 1 dcmdt/sph lucy hydro 0 0 {-grav} 0 "
+        f"surface {b_len:.17g} {layer:.17g} {offset:.17g} traction 0 {soft:.17g} {cell:.17g} "
+        f"{rest.name}", s, m, rho0, c0, H,
+        before=("run 0", f"write_dump all custom {first.name} id x y z c_rho modify sort id "
+                "format float %.17g", f"region crest block 0 {b_len / s} 0 6 -1 9",
+                "group crest region crest", f"displace_atoms crest move 0 0 {0.25 * s} units box"))
+    x0 = np.loadtxt(first, skiprows=9)[:, 1:4]
+    rho_0 = np.loadtxt(first, skiprows=9)[:, 4]
+    assert len(x) == 240 and (np.abs(x - x0).max() > 0.2 * s)
+
+    def phi(xx):                                # hat weights of the two periodic bins
+        u = xx / b_len - 0.5
+        b0 = np.floor(u)
+        f = u - b0
+        w = np.zeros((len(xx), 2))
+        for b, wb in ((b0, 1 - f), (b0 + 1, f)):
+            np.add.at(w, (np.arange(len(xx)), (b % 2).astype(int)), wb)
+        return w
+
+    def eta(pos, like):                         # only the fluid-like particles count
+        w = phi(pos[like, 0])
+        Z = pos[like, 2].max()
+        return Z + soft * np.log((w * np.exp((pos[like, 2] - Z) / soft)[:, None]).sum(axis=0))
+
+    head = rest.read_text().split("\n")
+    nb, lrest, _ = head[0].split()
+    assert int(nb) == 2
+    LK = np.array([[float(v) for v in line.split()] for line in head[1:3]])
+    like0 = rho_0 >= 0.7 * rho0
+    assert like0.all()                           # every particle counts (a full block)
+    assert np.allclose(LK[:, 0], eta(x0, like0), rtol=0, atol=1e-12)
+    assert np.allclose(LK[:, 1], rho0 * grav * 24 * cell ** 2, rtol=1e-12)
+    tops = []
+    for b in range(2):
+        z = x0[(x0[:, 0] >= b * b_len) & (x0[:, 0] < (b + 1) * b_len), 2]
+        tops.append(z[z >= z.max() - layer].mean() + offset)
+    assert float(lrest) == pytest.approx(grav * np.mean(tops), rel=1e-12)
+
+    # a particle whose summation density is below 0.7 rho0 is not fluid: no level, no
+    # traction, no body force, no h (a few at the step the lift makes between the bins)
+    like = rho >= 0.7 * rho0
+    assert (~like).sum() < 12
+
+    def U(pos):
+        return 0.5 * (LK[:, 1] * (eta(pos, like) - LK[:, 0]) ** 2).sum()
+    step = 1e-7 * s
+    trac = np.zeros_like(x)
+    for i in range(len(x)):
+        for k in (0, 2):
+            up, dn = x.copy(), x.copy()
+            up[i, k] += step; dn[i, k] -= step
+            trac[i, k] = -(U(up) - U(dn)) / (2 * step)
+    sep = x[:, None, :] - x[None, :, :]
+    sep[:, :, 0] -= Lx * np.round(sep[:, :, 0] / Lx)
+    sep[:, :, 1] -= Ly * np.round(sep[:, :, 1] / Ly)
+    r = np.linalg.norm(sep, axis=2)
+    K = kernels.normalisation_3d(kernels.lucy)
+    W = lambda rr: K * kernels.lucy(rr / H) / H ** 3
+    inside = ~np.eye(len(x), dtype=bool) & (r < H)
+    dW = (W(r + 1e-6 * H) - W(r - 1e-6 * H)) / (2e-6 * H)
+    unit = np.divide(sep, r[:, :, None], out=np.zeros_like(sep), where=inside[:, :, None])
+    p = c0 ** 2 * rho0 / 7 * ((rho / rho0) ** 7 - 1)
+    h = np.where(like, rho0 * (float(lrest) - grav * x[:, 2]), 0.0)
+    coef = -m * m * ((p - h)[:, None] / rho[:, None] ** 2 + (p - h)[None, :] / rho[None, :] ** 2)
+    f_ref = (np.where(inside, coef * dW, 0.0)[:, :, None] * unit).sum(axis=1)
+    f_ref[like, 2] += m * rho0 * grav / rho[like]
+    scale = np.abs(f_ref + trac).max()
+    assert np.abs(force - (f_ref + trac)).max() < 1e-6 * scale
+    assert np.abs(trac).max() > 1e-4 * scale
+    # each bin's share sums to its weight above the rest level, pushed down
+    lift = eta(x, like) - LK[:, 0]
+    assert lift[0] > 0.1 * s and 0 <= lift[1] < lift[0]
+    assert trac[:, 2].sum() == pytest.approx(-(LK[:, 1] * lift).sum(), rel=1e-5)
 
 
 @pytest.mark.lammps

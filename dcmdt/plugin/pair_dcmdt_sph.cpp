@@ -1,7 +1,8 @@
 /* dcmdt: the fluid momentum of sph/taitwater/morris (3d) with a choice of kernel, as a LAMMPS
    plugin pair style (docs/engine.md 7).
 
-   pair_style dcmdt/sph KERNEL [hydro GX GY GZ C [surface ...]] [nodrho]   KERNEL: lucy | wendland
+   pair_style dcmdt/sph KERNEL [hydro GX GY GZ C [surface ... [traction ...]]] [nodrho]
+   KERNEL: lucy | wendland
    pair_coeff I J rho0 c0 eta_Morris h
 
    Tait pressure p = B ((rho/rho0)^7 - 1), B = c0^2 rho0 / 7; pressure force
@@ -34,22 +35,44 @@
    leaves the dynamic pressure, of the order of the flow's stresses. Without `hydro`, p_h = 0
    and the arithmetic is the stock style's (x - 0.0 is x).
 
+   `traction STEP SOFT CELL FILE` (after `surface ...`; docs/engine.md 7, "The free surface's
+   weight as a potential"): until step STEP the fixed level C. From STEP on every fluid particle
+   is weightless (p_h = rho0 |g| (L - z), unclipped, and the exact body force), L the rest level
+   frozen at STEP (per side of the break: the mean of the bins' surface levels), and the free
+   surface carries its weight as a potential of the particles,
+     U = 1/2 sum_b K_b (eta_b - L_b)^2,   eta_b = Z_b + SOFT ln sum_i phi_b(x_i) exp((z_i - Z_b) / SOFT),
+   eta_b the soft maximum (scale SOFT) of the fluid's heights in axial bin b (the `surface`
+   bins), phi_b the hat functions of the bin centres (a partition of unity along the axis; not
+   across the break), Z_b the bin's highest height (for the arithmetic only: eta_b does not
+   depend on it), L_b = eta_b at STEP, K_b = rho0 |g| x the bin's surface area at STEP (its
+   columns of CELL x CELL across g that hold fluid). Each particle gets F = -grad_i U: a crest
+   is pushed down and a trough pulled up with the weight of the fluid above or missing from
+   the rest level, shared by the bin's top particles by their soft-maximum weights. U is a
+   potential of the positions, so the traction does no net work over a cycle (the column-top
+   tractions that preceded it pumped energy into the DCM's fluid, docs/engine.md 7). The rest
+   state is written to FILE at STEP and read back from it by a run resumed after STEP, so a
+   resumed run is the uninterrupted one.
+
    `nodrho`: the style leaves atom->drho as it is (0 after LAMMPS clears it), so fix sph's
    density kicks add nothing: the density is then dcmdt/rhosum's `continuity` update, which
    takes the drift's velocity (pair_dcmdt_rhosum.cpp). */
 
 #include "dcmdt_pair.h"
 
+#include "comm.h"
 #include "domain.h"
 #include "error.h"
 #include "force.h"
 #include "neigh_list.h"
 #include "neighbor.h"
+#include "update.h"
 #include "utils.h"
 
 #include <cmath>
 #include <algorithm>
+#include <cstdio>
 #include <cstring>
+#include <string>
 #include <vector>
 
 using namespace LAMMPS_NS;
@@ -93,7 +116,7 @@ class PairDcmdtSph : public dcmdt::PairBase {
       if (rho0[t] != 0.0) {
         const double tmp = rho[k] / rho0[t];
         const double p3 = tmp * tmp * tmp;
-        a.p = (B[t] * (p3 * p3 * tmp - 1.0) - hydro_p(t, x[k])) / (rho[k] * rho[k]);
+        a.p = (B[t] * (p3 * p3 * tmp - 1.0) - hydro_p(t, x[k], rho[k])) / (rho[k] * rho[k]);
       } else {
         a.p = 0.0;
       }
@@ -112,9 +135,15 @@ class PairDcmdtSph : public dcmdt::PairBase {
       const int jnum = list->numneigh[i];
       const double imass = mass[itype];
       const double fi = ai.p;
-      if (hydro_p(itype, x[i]) > 0.0) {     // the hydrostatic state's gradient, exactly
+      if (frozen) {                        // traction: weightless, and the surface's potential
+        if (fluid_like(itype, rhoi)) {
+          const double w = -imass * rho0[itype] / rhoi;
+          oi.fx += w * g[0]; oi.fy += w * g[1]; oi.fz += w * g[2];
+          traction_force(x[i], oi);
+        }
+      } else if (hydro_p(itype, x[i], rhoi) > 0.0) {     // the hydrostatic state's gradient, exactly
         const double w = -imass * rho0[itype] / rhoi;
-        if (surface) {                       // with the level's slope along x
+        if (surface && !traction) {          // with the level's slope along x
           double lv, slope;
           level_at(x[i][0], lv, slope);
           oi.fx += w * (g[0] + slope);
@@ -185,13 +214,26 @@ class PairDcmdtSph : public dcmdt::PairBase {
     // `nodrho` (last): the density rate is left to dcmdt/rhosum's continuity update
     nodrho = narg > 1 && strcmp(arg[narg - 1], "nodrho") == 0;
     if (nodrho) narg--;
+    // `traction STEP SOFT CELL FILE` (last but nodrho)
+    traction = narg >= 15 && strcmp(arg[narg - 5], "traction") == 0;
+    if (traction) {
+      trac_step = utils::bnumeric(FLERR, arg[narg - 4], false, lmp);
+      trac_soft = utils::numeric(FLERR, arg[narg - 3], false, lmp);
+      trac_cell = utils::numeric(FLERR, arg[narg - 2], false, lmp);
+      trac_file = arg[narg - 1];
+      narg -= 5;
+    }
     if ((narg != 1 && narg != 6 && narg != 10 && narg != 12)
         || (strcmp(arg[0], "lucy") != 0 && strcmp(arg[0], "wendland") != 0)
         || (narg >= 6 && strcmp(arg[1], "hydro") != 0)
         || (narg >= 10 && strcmp(arg[6], "surface") != 0)
-        || (narg == 12 && strcmp(arg[10], "break") != 0))
-      error->all(FLERR, "pair_style dcmdt/sph lucy|wendland "
-                 "[hydro GX GY GZ C [surface BIN LAYER OFFSET [break X]]] [nodrho]");
+        || (narg == 12 && strcmp(arg[10], "break") != 0)
+        || (traction && narg < 10))
+      error->all(FLERR, "pair_style dcmdt/sph lucy|wendland [hydro GX GY GZ C [surface BIN "
+                 "LAYER OFFSET [break X] [traction STEP SOFT CELL FILE]]] [nodrho]");
+    if (traction && (trac_soft <= 0.0 || trac_cell <= 0.0))
+      error->all(FLERR, "pair_style dcmdt/sph: traction needs SOFT > 0 and CELL > 0");
+    frozen = 0;
     wendland = strcmp(arg[0], "wendland") == 0;
     hydro = narg >= 6;
     for (int k = 0; k < 3; k++) g[k] = hydro ? utils::numeric(FLERR, arg[2 + k], false, lmp) : 0.0;
@@ -209,6 +251,8 @@ class PairDcmdtSph : public dcmdt::PairBase {
         error->all(FLERR, "pair_style dcmdt/sph: surface needs BIN > 0, LAYER > 0 and gravity");
       bin_request = bin;
     }
+    if (traction && (g[0] != 0.0 || g[1] != 0.0 || g[2] >= 0.0))
+      error->all(FLERR, "pair_style dcmdt/sph: traction needs gravity along -z");
   }
   void coeff(int narg, char **arg) override
   {
@@ -242,6 +286,10 @@ class PairDcmdtSph : public dcmdt::PairBase {
     return cut[i][j];
   }
  private:
+  // per-particle copies for the pair loop: what a pair reads (p: the pressure term
+  // (p - p_h) / rho^2) and what it sums into
+  struct alignas(64) In { double x, y, z, vx, vy, vz, rho, p; };
+  struct Out { double fx, fy, fz, drho, desph; };
   int wendland = 0, hydro = 0, surface = 0, nodrho = 0;
   double g[3] = {0.0, 0.0, 0.0}, level = 0.0;
   // `surface BIN LAYER OFFSET`: the level follows the fluid's own free surface along x. The
@@ -303,6 +351,131 @@ class PairDcmdtSph : public dcmdt::PairBase {
     for (int b = 0; b < nbins; b++)
       table[b] = table[nbins + b] > 0.0 ? table[b] / table[nbins + b] + offset : EMPTY;
     table.resize(nbins);
+    if (traction && (frozen || update->ntimestep >= trac_step)) traction_levels(nlocal, x, rho, type);
+  }
+  // the soft maximum eta_b of each bin's heights (Z_b its highest, S_b the sum), and at the
+  // rest step the rest state: read back from FILE by a resumed run, else frozen now and written
+  void traction_levels(int nlocal, double **x, const double *rho, const int *type)
+  {
+    const double gn = -g[2];
+    std::vector<double> wk(nbins, -HUGE_VAL);
+    potZ.assign(nbins, -HUGE_VAL);
+    for (int k = 0; k < nlocal; k++) {
+      if (!fluid_like(type[k], rho[k])) continue;
+      const double z = x[k][2];
+      hats(x[k][0], [&](int b, double w, double) { if (w > 0.0 && z > wk[b]) wk[b] = z; });
+    }
+    MPI_Allreduce(wk.data(), potZ.data(), nbins, MPI_DOUBLE, MPI_MAX, world);
+    wk.assign(nbins, 0.0);
+    potS.assign(nbins, 0.0);
+    for (int k = 0; k < nlocal; k++) {
+      if (!fluid_like(type[k], rho[k])) continue;
+      const double z = x[k][2];
+      hats(x[k][0], [&](int b, double w, double) { wk[b] += w * exp((z - potZ[b]) / trac_soft); });
+    }
+    MPI_Allreduce(wk.data(), potS.data(), nbins, MPI_DOUBLE, MPI_SUM, world);
+    potEta.assign(nbins, 0.0);
+    for (int b = 0; b < nbins; b++)
+      if (potS[b] > 0.0) potEta[b] = potZ[b] + trac_soft * log(potS[b]);
+    if (frozen) return;
+    frozen = 1;
+    if (read_rest()) return;
+    // the rest level of each side: the mean of its bins' surface levels (table, in |g| z)
+    double sum[2] = {0.0, 0.0}, cnt[2] = {0.0, 0.0};
+    for (int b = 0; b < nbins; b++) {
+      if (table[b] == EMPTY) continue;
+      const int side = (kbreak >= 0 && b >= kbreak) ? 1 : 0;
+      sum[side] += table[b]; cnt[side] += 1.0;
+    }
+    for (int k = 0; k < 2; k++) lrest[k] = cnt[k] > 0.0 ? sum[k] / cnt[k] : level;
+    potL = potEta;
+    // each bin's surface area: its columns of CELL x CELL across g that hold fluid
+    const double ylo = domain->boxlo[1], spany = domain->boxhi[1] - ylo;
+    const int ncy = domain->yperiodic ? (int) std::max(1.0, floor(spany / trac_cell + 0.5))
+                                      : (int) ceil(spany / trac_cell);
+    const double ccy = spany / ncy;
+    const int ncx = (int) ceil(nbins * bin / trac_cell - 1e-9);
+    const double ccx = nbins * bin / ncx;
+    std::vector<int> cw((size_t) ncx * ncy, 0), cols((size_t) ncx * ncy, 0);
+    for (int k = 0; k < nlocal; k++) {
+      if (!fluid_like(type[k], rho[k])) continue;
+      int cx = (int) floor((x[k][0] - xlo) / ccx), cy = (int) floor((x[k][1] - ylo) / ccy);
+      cx = std::min(std::max(cx, 0), ncx - 1); cy = std::min(std::max(cy, 0), ncy - 1);
+      cw[(size_t) cx * ncy + cy] = 1;
+    }
+    MPI_Allreduce(cw.data(), cols.data(), ncx * ncy, MPI_INT, MPI_MAX, world);
+    potK.assign(nbins, 0.0);
+    for (int cx = 0; cx < ncx; cx++)
+      for (int cy = 0; cy < ncy; cy++)
+        if (cols[(size_t) cx * ncy + cy]) potK[bin_of(xlo + (cx + 0.5) * ccx)] += ccx * ccy;
+    for (int b = 0; b < nbins; b++) potK[b] *= rho0[1] * gn;
+    if (comm->me == 0) {
+      FILE *fp = fopen(trac_file.c_str(), "w");
+      if (!fp) error->one(FLERR, "pair_style dcmdt/sph: cannot write the traction's rest state to {}", trac_file);
+      fprintf(fp, "%d %.17g %.17g\n", nbins, lrest[0], lrest[1]);
+      for (int b = 0; b < nbins; b++) fprintf(fp, "%.17g %.17g\n", potL[b], potK[b]);
+      fclose(fp);
+      utils::logmesg(lmp, "dcmdt/sph: the traction's rest state frozen at step {} (rest level {:.9g} m) "
+                     "into {}\n", update->ntimestep, lrest[0] / gn, trac_file);
+    }
+  }
+  // the rest state of a run resumed after the rest step (FILE exists); false when there is none
+  bool read_rest()
+  {
+    std::vector<double> buf(3 + 2 * (size_t) nbins, 0.0);
+    int ok = 0;
+    if (comm->me == 0) {
+      FILE *fp = fopen(trac_file.c_str(), "r");
+      if (fp) {
+        int n = 0;
+        ok = fscanf(fp, "%d %lf %lf", &n, &buf[1], &buf[2]) == 3 && n == nbins;
+        for (int b = 0; ok && b < nbins; b++)
+          ok = fscanf(fp, "%lf %lf", &buf[3 + 2 * b], &buf[4 + 2 * b]) == 2;
+        fclose(fp);
+        if (!ok) error->one(FLERR, "pair_style dcmdt/sph: {} is not this run's traction rest state "
+                            "({} bins expected)", trac_file, nbins);
+      }
+    }
+    MPI_Bcast(&ok, 1, MPI_INT, 0, world);
+    if (!ok) return false;
+    MPI_Bcast(buf.data(), (int) buf.size(), MPI_DOUBLE, 0, world);
+    lrest[0] = buf[1]; lrest[1] = buf[2];
+    potL.assign(nbins, 0.0); potK.assign(nbins, 0.0);
+    for (int b = 0; b < nbins; b++) { potL[b] = buf[3 + 2 * b]; potK[b] = buf[4 + 2 * b]; }
+    if (comm->me == 0)
+      utils::logmesg(lmp, "dcmdt/sph: the traction's rest state read from {}\n", trac_file);
+    return true;
+  }
+  // the hat functions of the bin centres at axial position xx: fn(bin, phi, dphi/dx) for the one
+  // or two bins whose hat covers xx (beyond the outer centres, and across the break, the own
+  // bin's, flat)
+  template <class F> void hats(double xx, F &&fn) const
+  {
+    const double u = (xx - xlo) / bin - 0.5;
+    int b0 = (int) floor(u);
+    const double f = u - b0;
+    const int b1 = b0 + 1;
+    if (xperiodic) {
+      fn(((b0 % nbins) + nbins) % nbins, 1.0 - f, -1.0 / bin);
+      fn(((b1 % nbins) + nbins) % nbins, f, 1.0 / bin);
+    } else if (b0 < 0 || b1 >= nbins || (kbreak >= 0 && b1 == kbreak)) {
+      fn(bin_of(xx), 1.0, 0.0);
+    } else {
+      fn(b0, 1.0 - f, -1.0 / bin);
+      fn(b1, f, 1.0 / bin);
+    }
+  }
+  // -grad_i U at a fluid particle
+  void traction_force(const double *xp, Out &o) const
+  {
+    const double z = xp[2];
+    hats(xp[0], [&](int b, double w, double dw) {
+      if (potS[b] <= 0.0) return;
+      const double e = exp((z - potZ[b]) / trac_soft) / potS[b];
+      const double kf = potK[b] * (potEta[b] - potL[b]);
+      o.fz -= kf * w * e;
+      o.fx -= kf * dw * e * trac_soft;
+    });
   }
   // the level (times |g|) at axial position xx, and its slope along x
   void level_at(double xx, double &lv, double &slope) const
@@ -330,23 +503,32 @@ class PairDcmdtSph : public dcmdt::PairBase {
   }
   // the hydrostatic state's pressure at x: rho0 |g| depth below the level, 0 above it and
   // without `hydro`
-  double hydro_p(int t, const double *xp) const
+  double hydro_p(int t, const double *xp, double rho_k) const
   {
     if (!hydro) return 0.0;
+    if (frozen) {                        // traction: every fluid particle weightless, no clip
+      if (!fluid_like(t, rho_k)) return 0.0;
+      return rho0[t] * (g[0] * xp[0] + g[1] * xp[1] + g[2] * xp[2] + lrest[side_of(xp[0])]);
+    }
     double lv = level, slope;
-    if (surface) {
+    if (surface && !traction) {
       level_at(xp[0], lv, slope);
       if (lv == EMPTY) return 0.0;
     }
     const double ph = rho0[t] * (g[0] * xp[0] + g[1] * xp[1] + g[2] * xp[2] + lv);
     return ph > 0.0 ? ph : 0.0;
   }
+  int fluid_like(int t, double rho_k) const { return rho0[t] != 0.0 && rho_k >= 0.7 * rho0[t]; }
+  int side_of(double xx) const { return (has_break && xx >= xbreak) ? 1 : 0; }
+  // `traction`: its settings, whether the rest state is frozen, the rest level of each side of
+  // the break (|g| z) and per bin: rest soft maximum L_b, stiffness K_b, and now Z_b, S_b, eta_b
+  int traction = 0, frozen = 0;
+  bigint trac_step = 0;
+  double trac_soft = 0.0, trac_cell = 0.0, lrest[2] = {0.0, 0.0};
+  std::string trac_file;
+  std::vector<double> potZ, potS, potEta, potL, potK;
   double **cut = nullptr, **viscosity = nullptr;
   double *rho0 = nullptr, *B = nullptr;
-  // per-particle copies for the pair loop: what a pair reads (p: the pressure term
-  // (p - p_h) / rho^2) and what it sums into
-  struct alignas(64) In { double x, y, z, vx, vy, vz, rho, p; };
-  struct Out { double fx, fy, fz, drho, desph; };
   std::vector<In> in;
   std::vector<Out> out;
   void pack(int n)
