@@ -12,7 +12,8 @@ at the wave's start, and how far the fluid stands off the lumen's side wall ther
 a weightless fluid, the fixed level's, is not pressed out to the side walls, and the same mass
 then stands taller; the lattice's layers put about 1-2 mm into any band's figure at 2.35 mm),
 and the pair forces' pressure p - p_h by layer from the top (`pair_pressure_by_layer`: zero
-for a weightless fluid; about rho0 g x a spacing where the top layer keeps its weight).
+for a weightless fluid; about rho0 g x a spacing where the top layer keeps its weight; with
+`hydrostatic_level: traction` without the clip at the level).
 
     python benchmarks/free_surface.py RUN_DIR [RUN_DIR ...]
 
@@ -76,10 +77,12 @@ def pair_pressure_by_layer(p, position_m: np.ndarray, rho: np.ndarray, edges: np
     down from each axial bin's highest particle, averaged over the bins: the Tait pressure of
     the summation density less the hydrostatic state below the subtraction's level, the fixed
     one (the initial free surface) or the surface one (`lammps_input.surface_level`, bins from
-    the weir)."""
+    the weir); with the traction, the fixed level without the clip (from the wave's start,
+    when its rest state is frozen)."""
     n, rho0, s = p.numerics, p.fluid.rho0_kg_m3, p.numerics.fluid_spacing_m
     height = geo.fluid_height(position_m, p.fluid.gravity_direction)
     x = position_m[:, 0]
+    clip = 0.0
     if not n.hydrostatic_subtraction:                    # no subtraction: p_h = 0
         level = np.full(len(x), -np.inf)
     elif n.hydrostatic_level == "surface":
@@ -90,12 +93,13 @@ def pair_pressure_by_layer(p, position_m: np.ndarray, rho: np.ndarray, edges: np
         level, _ = lammps_input.surface_level(x, height, rho, rho0, s, weir - kbreak * b_len,
                                               nbins, kbreak)
     else:
+        clip = -np.inf if n.hydrostatic_level == "traction" else 0.0
         level = np.full(len(x), geo.build(p.geometry, n, p.fluid.volume_ml,
                                           p.run.initial_jitter_over_spacing, p.run.seed,
                                           p.fluid.gravity_direction).fluid_level_z_m)
     B = n.c0_m_s ** 2 * rho0 / 7.0
     pair = B * ((rho / rho0) ** 7 - 1.0) - rho0 * p.fluid.gravity_m_s2 * np.maximum(
-        level - height, 0.0)
+        level - height, clip)
     sums, counts = np.zeros(layers), np.zeros(layers)
     for lo, hi in zip(edges[:-1], edges[1:]):
         in_bin = (x >= lo) & (x < hi)

@@ -129,10 +129,8 @@ def neighbor_line(n) -> str:
 SURFACE_BIN_OVER_SPACING = 4.0
 SURFACE_LAYER_OVER_SPACING = 0.5
 SURFACE_OFFSET_OVER_SPACING = -0.5
-# `hydrostatic_level: traction`: the rest level is the mean of the bins' surfaces, half a
-# spacing above their top layers' centres; the surface area of a bin is counted in columns of
-# one spacing; the rest state is written here (relative to the run's working directory)
-TRACTION_OFFSET_OVER_SPACING = 0.5
+# `hydrostatic_level: traction`: the surface area of a bin is counted in columns of one
+# spacing; the rest state is written here (relative to the run's working directory)
 TRACTION_CELL_OVER_SPACING = 1.0
 TRACTION_REST_FILE = "traction_rest.txt"
 
@@ -200,13 +198,12 @@ def pair_section(p: SimulationParams, level_m: float | None = None,
             # the level found from the fluid itself: bins of SURFACE_BIN_OVER_SPACING spacings
             # along the axis, the mean height of each bin's top layer (within half a spacing
             # of its highest particle), the level half a spacing below those centres
-            # (`traction`: half a spacing above them, the fluid's surface, whose mean over the
-            # bins is the rest level frozen at `rest_step`; the traction's bins are these)
+            # (`traction`: these bins for its potential, the level the fixed one; its rest
+            # state frozen at `rest_step`)
             s = n.fluid_spacing_m
             traction = n.hydrostatic_level == "traction"
-            offset = TRACTION_OFFSET_OVER_SPACING if traction else SURFACE_OFFSET_OVER_SPACING
             hydro += (f" surface {SURFACE_BIN_OVER_SPACING * s:.9g} {SURFACE_LAYER_OVER_SPACING * s:.9g}"
-                      f" {offset * s:.9g}")
+                      f" {SURFACE_OFFSET_OVER_SPACING * s:.9g}")
             if surface_break_m is not None:
                 hydro += f" break {surface_break_m:.9g}"
             if traction:

@@ -84,7 +84,11 @@ DEVIATIONS = [
      "2.35 mm, against the default's 23.9 mPa s), so it is not the default. Below the fixed "
      "level the settled fluid is weightless at zero pressure and its upper half stands about "
      "3 mm off the lumen's side walls; with the surface level it fills the lumen's width. The "
-     "twin's free-surface dynamics "
+     "option numerics.consistent.hydrostatic_level: traction (after settling a weightless "
+     "fluid whose free surface carries its weight as a potential of the particles, without a "
+     "pressure in the bulk at rest) gives the wave at 0.98-1.00x theory at 4 and 2.35 mm; its "
+     "effect on the twin's flow is measured in docs/engine.md section 7 and it is not yet the "
+     "default. The twin's free-surface dynamics "
      "are the largest known error of its flow (benchmarks/standing_wave.py, "
      "benchmarks/free_surface.py; docs/engine.md section 7)."),
     ("Shear-rate gradient", "Scanner shear rates use central differences over 2L (correct); the "

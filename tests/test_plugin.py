@@ -427,8 +427,7 @@ def test_surface_traction_is_the_gradient_of_its_potential(tmp_path):
     again. The rest state in FILE must be the statement's at the first positions: per bin the
     soft maximum L_b = Z + SOFT ln sum_i phi_b(x_i) exp((z_i - Z) / SOFT) (phi_b the hat
     functions of the bin centres), the stiffness K_b = rho0 g x the bin's columns of CELL x
-    CELL holding fluid, the rest level the mean of the bins' surface levels (top-layer mean +
-    OFFSET). The forces must then be the pair sum with h = rho0 g (level - z) unclipped, the
+    CELL holding fluid. The forces must then be the pair sum with h = rho0 (C - g z) unclipped, the
     weight cancelled for every particle (-m rho0 g / rho), and -grad U of
     U = 1/2 sum_b K_b (eta_b - L_b)^2 taken here by central differences of U itself (not of
     the plugin's analytic gradient): 1e-6 of the largest force. The traction moves the forces
@@ -437,6 +436,7 @@ def test_surface_traction_is_the_gradient_of_its_potential(tmp_path):
     s, rho0, c0, grav = 0.004, 1017.0, 5.0, 9.81
     H, m = 2.4 * s, rho0 * s ** 3
     b_len, layer, offset = 4 * s, 0.5 * s, 0.5 * s
+    C = grav * 2.5 * s                                    # the fixed level mid-block
     soft, cell = 3 * s, s
     Lx, Ly = 8 * s, 6 * s
     rest = tmp_path / "rest.txt"
@@ -445,7 +445,7 @@ def test_surface_traction_is_the_gradient_of_its_potential(tmp_path):
         tmp_path, "trac", "p p f",
         ["region box block 0 8 0 6 -1 9", "create_box 1 box",
          "region fill block 0 8 0 6 -0.5 4.5", "create_atoms 1 region fill"],
-        f"pair_style hybrid/overlay dcmdt/rhosum 1 dcmdt/sph lucy hydro 0 0 {-grav} 0 "
+        f"pair_style hybrid/overlay dcmdt/rhosum 1 dcmdt/sph lucy hydro 0 0 {-grav} {C:.17g} "
         f"surface {b_len:.17g} {layer:.17g} {offset:.17g} traction 0 {soft:.17g} {cell:.17g} "
         f"{rest.name}", s, m, rho0, c0, H,
         before=("run 0", f"write_dump all custom {first.name} id x y z c_rho modify sort id "
@@ -470,18 +470,12 @@ def test_surface_traction_is_the_gradient_of_its_potential(tmp_path):
         return Z + soft * np.log((w * np.exp((pos[like, 2] - Z) / soft)[:, None]).sum(axis=0))
 
     head = rest.read_text().split("\n")
-    nb, lrest, _ = head[0].split()
-    assert int(nb) == 2
+    assert int(head[0]) == 2
     LK = np.array([[float(v) for v in line.split()] for line in head[1:3]])
     like0 = rho_0 >= 0.7 * rho0
     assert like0.all()                           # every particle counts (a full block)
     assert np.allclose(LK[:, 0], eta(x0, like0), rtol=0, atol=1e-12)
     assert np.allclose(LK[:, 1], rho0 * grav * 24 * cell ** 2, rtol=1e-12)
-    tops = []
-    for b in range(2):
-        z = x0[(x0[:, 0] >= b * b_len) & (x0[:, 0] < (b + 1) * b_len), 2]
-        tops.append(z[z >= z.max() - layer].mean() + offset)
-    assert float(lrest) == pytest.approx(grav * np.mean(tops), rel=1e-12)
 
     # a particle whose summation density is below 0.7 rho0 is not fluid: no level, no
     # traction, no body force, no h (a few at the step the lift makes between the bins)
@@ -507,13 +501,14 @@ def test_surface_traction_is_the_gradient_of_its_potential(tmp_path):
     dW = (W(r + 1e-6 * H) - W(r - 1e-6 * H)) / (2e-6 * H)
     unit = np.divide(sep, r[:, :, None], out=np.zeros_like(sep), where=inside[:, :, None])
     p = c0 ** 2 * rho0 / 7 * ((rho / rho0) ** 7 - 1)
-    h = np.where(like, rho0 * (float(lrest) - grav * x[:, 2]), 0.0)
+    h = np.where(like, rho0 * (C - grav * x[:, 2]), 0.0)      # unclipped: negative above
     coef = -m * m * ((p - h)[:, None] / rho[:, None] ** 2 + (p - h)[None, :] / rho[None, :] ** 2)
     f_ref = (np.where(inside, coef * dW, 0.0)[:, :, None] * unit).sum(axis=1)
     f_ref[like, 2] += m * rho0 * grav / rho[like]
     scale = np.abs(f_ref + trac).max()
     assert np.abs(force - (f_ref + trac)).max() < 1e-6 * scale
     assert np.abs(trac).max() > 1e-4 * scale
+    assert (h < 0).sum() > 40                   # fluid above the level is weightless too
     # each bin's share sums to its weight above the rest level, pushed down
     lift = eta(x, like) - LK[:, 0]
     assert lift[0] > 0.1 * s and 0 <= lift[1] < lift[0]

@@ -37,12 +37,12 @@
 
    `traction STEP SOFT CELL FILE` (after `surface ...`; docs/engine.md 7, "The free surface's
    weight as a potential"): until step STEP the fixed level C. From STEP on every fluid particle
-   is weightless (p_h = rho0 |g| (L - z), unclipped, and the exact body force), L the rest level
-   frozen at STEP (per side of the break: the mean of the bins' surface levels), and the free
-   surface carries its weight as a potential of the particles,
+   is weightless (p_h = rho0 (g . x + C), without the clip at the level, and the exact body
+   force; the level stays C, so the settled fluid's pair pressure does not jump at STEP), and
+   the free surface carries its weight as a potential of the particles,
      U = 1/2 sum_b K_b (eta_b - L_b)^2,   eta_b = Z_b + SOFT ln sum_i phi_b(x_i) exp((z_i - Z_b) / SOFT),
    eta_b the soft maximum (scale SOFT) of the fluid's heights in axial bin b (the `surface`
-   bins), phi_b the hat functions of the bin centres (a partition of unity along the axis; not
+   bins of BIN, and its break; its LAYER and OFFSET are not used), phi_b the hat functions of the bin centres (a partition of unity along the axis; not
    across the break), Z_b the bin's highest height (for the arithmetic only: eta_b does not
    depend on it), L_b = eta_b at STEP, K_b = rho0 |g| x the bin's surface area at STEP (its
    columns of CELL x CELL across g that hold fluid). Each particle gets F = -grad_i U: a crest
@@ -328,6 +328,10 @@ class PairDcmdtSph : public dcmdt::PairBase {
     const double span = domain->boxhi[0] - xlo;
     nbins = xperiodic ? (int) std::max(1.0, floor(span / bin + 0.5)) : (int) ceil(span / bin);
     if (xperiodic) bin = span / nbins;
+    if (traction) {                      // its bins only: the level is the fixed one
+      if (frozen || update->ntimestep >= trac_step) traction_levels(nlocal, x, rho, type);
+      return;
+    }
     work.assign(nbins, EMPTY);
     top.assign(nbins, EMPTY);
     for (int k = 0; k < nlocal; k++) {
@@ -351,7 +355,6 @@ class PairDcmdtSph : public dcmdt::PairBase {
     for (int b = 0; b < nbins; b++)
       table[b] = table[nbins + b] > 0.0 ? table[b] / table[nbins + b] + offset : EMPTY;
     table.resize(nbins);
-    if (traction && (frozen || update->ntimestep >= trac_step)) traction_levels(nlocal, x, rho, type);
   }
   // the soft maximum eta_b of each bin's heights (Z_b its highest, S_b the sum), and at the
   // rest step the rest state: read back from FILE by a resumed run, else frozen now and written
@@ -380,14 +383,6 @@ class PairDcmdtSph : public dcmdt::PairBase {
     if (frozen) return;
     frozen = 1;
     if (read_rest()) return;
-    // the rest level of each side: the mean of its bins' surface levels (table, in |g| z)
-    double sum[2] = {0.0, 0.0}, cnt[2] = {0.0, 0.0};
-    for (int b = 0; b < nbins; b++) {
-      if (table[b] == EMPTY) continue;
-      const int side = (kbreak >= 0 && b >= kbreak) ? 1 : 0;
-      sum[side] += table[b]; cnt[side] += 1.0;
-    }
-    for (int k = 0; k < 2; k++) lrest[k] = cnt[k] > 0.0 ? sum[k] / cnt[k] : level;
     potL = potEta;
     // each bin's surface area: its columns of CELL x CELL across g that hold fluid
     const double ylo = domain->boxlo[1], spany = domain->boxhi[1] - ylo;
@@ -412,25 +407,25 @@ class PairDcmdtSph : public dcmdt::PairBase {
     if (comm->me == 0) {
       FILE *fp = fopen(trac_file.c_str(), "w");
       if (!fp) error->one(FLERR, "pair_style dcmdt/sph: cannot write the traction's rest state to {}", trac_file);
-      fprintf(fp, "%d %.17g %.17g\n", nbins, lrest[0], lrest[1]);
+      fprintf(fp, "%d\n", nbins);
       for (int b = 0; b < nbins; b++) fprintf(fp, "%.17g %.17g\n", potL[b], potK[b]);
       fclose(fp);
-      utils::logmesg(lmp, "dcmdt/sph: the traction's rest state frozen at step {} (rest level {:.9g} m) "
-                     "into {}\n", update->ntimestep, lrest[0] / gn, trac_file);
+      utils::logmesg(lmp, "dcmdt/sph: the traction's rest state frozen at step {} into {}\n",
+                     update->ntimestep, trac_file);
     }
   }
   // the rest state of a run resumed after the rest step (FILE exists); false when there is none
   bool read_rest()
   {
-    std::vector<double> buf(3 + 2 * (size_t) nbins, 0.0);
+    std::vector<double> buf(2 * (size_t) nbins, 0.0);
     int ok = 0;
     if (comm->me == 0) {
       FILE *fp = fopen(trac_file.c_str(), "r");
       if (fp) {
         int n = 0;
-        ok = fscanf(fp, "%d %lf %lf", &n, &buf[1], &buf[2]) == 3 && n == nbins;
+        ok = fscanf(fp, "%d", &n) == 1 && n == nbins;
         for (int b = 0; ok && b < nbins; b++)
-          ok = fscanf(fp, "%lf %lf", &buf[3 + 2 * b], &buf[4 + 2 * b]) == 2;
+          ok = fscanf(fp, "%lf %lf", &buf[2 * b], &buf[2 * b + 1]) == 2;
         fclose(fp);
         if (!ok) error->one(FLERR, "pair_style dcmdt/sph: {} is not this run's traction rest state "
                             "({} bins expected)", trac_file, nbins);
@@ -439,9 +434,8 @@ class PairDcmdtSph : public dcmdt::PairBase {
     MPI_Bcast(&ok, 1, MPI_INT, 0, world);
     if (!ok) return false;
     MPI_Bcast(buf.data(), (int) buf.size(), MPI_DOUBLE, 0, world);
-    lrest[0] = buf[1]; lrest[1] = buf[2];
     potL.assign(nbins, 0.0); potK.assign(nbins, 0.0);
-    for (int b = 0; b < nbins; b++) { potL[b] = buf[3 + 2 * b]; potK[b] = buf[4 + 2 * b]; }
+    for (int b = 0; b < nbins; b++) { potL[b] = buf[2 * b]; potK[b] = buf[2 * b + 1]; }
     if (comm->me == 0)
       utils::logmesg(lmp, "dcmdt/sph: the traction's rest state read from {}\n", trac_file);
     return true;
@@ -508,7 +502,7 @@ class PairDcmdtSph : public dcmdt::PairBase {
     if (!hydro) return 0.0;
     if (frozen) {                        // traction: every fluid particle weightless, no clip
       if (!fluid_like(t, rho_k)) return 0.0;
-      return rho0[t] * (g[0] * xp[0] + g[1] * xp[1] + g[2] * xp[2] + lrest[side_of(xp[0])]);
+      return rho0[t] * (g[0] * xp[0] + g[1] * xp[1] + g[2] * xp[2] + level);
     }
     double lv = level, slope;
     if (surface && !traction) {
@@ -519,12 +513,11 @@ class PairDcmdtSph : public dcmdt::PairBase {
     return ph > 0.0 ? ph : 0.0;
   }
   int fluid_like(int t, double rho_k) const { return rho0[t] != 0.0 && rho_k >= 0.7 * rho0[t]; }
-  int side_of(double xx) const { return (has_break && xx >= xbreak) ? 1 : 0; }
-  // `traction`: its settings, whether the rest state is frozen, the rest level of each side of
-  // the break (|g| z) and per bin: rest soft maximum L_b, stiffness K_b, and now Z_b, S_b, eta_b
+  // `traction`: its settings, whether the rest state is frozen, and per bin: the rest soft
+  // maximum L_b, the stiffness K_b, and now Z_b, S_b, eta_b
   int traction = 0, frozen = 0;
   bigint trac_step = 0;
-  double trac_soft = 0.0, trac_cell = 0.0, lrest[2] = {0.0, 0.0};
+  double trac_soft = 0.0, trac_cell = 0.0;
   std::string trac_file;
   std::vector<double> potZ, potS, potEta, potL, potK;
   double **cut = nullptr, **viscosity = nullptr;
