@@ -1,13 +1,15 @@
 """A standing gravity wave on the twin's free surface (dcmdt.verification.standing_wave): its
-frequency against linear theory, omega = sqrt(g k tanh kH), and its decay, for three schemes at
+frequency against linear theory, omega = sqrt(g k tanh kH), and its decay, for four schemes at
 each c0 asked for: the default (the hydrostatic subtraction with its fixed level), `stock`
-(without the subtraction, the default until 2026-12-22) and `surface` (the subtraction with
-numerics.consistent.hydrostatic_level: surface). Prints JSON; each case's fitted series too.
+(without the subtraction, the default until 2026-12-22), `surface` (the subtraction with
+numerics.consistent.hydrostatic_level: surface) and `traction` (hydrostatic_level: traction).
+Prints JSON; each case's fitted series too.
 
     python benchmarks/standing_wave.py                        # paper's 2.35 mm, c0 = 5 and 10
     python benchmarks/standing_wave.py --profile quick --c0 5 --wavelength-cells 24 --depth-cells 8
 
-docs/engine.md 7, "A free surface below the level" holds the table this prints.
+docs/engine.md 7, "A free surface below the level" and "The free surface's weight as a
+potential" hold the tables this prints.
 """
 from __future__ import annotations
 
@@ -43,7 +45,8 @@ def main() -> None:
     if any(c <= 0 for c in c0s):
         ap.error(f"argument --c0 has value {args.c0!r}; allowed: positive values (m/s)")
     schemes = {"default": {}, "stock": {"hydrostatic_subtraction": False},
-               "surface": {"hydrostatic_level": "surface"}}
+               "surface": {"hydrostatic_level": "surface"},
+               "traction": {"hydrostatic_level": "traction"}}
     cases = []
     try:                    # every case's config checked before the first run starts
         for c0 in c0s:
