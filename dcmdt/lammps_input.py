@@ -132,6 +132,9 @@ SURFACE_OFFSET_OVER_SPACING = -0.5
 # `hydrostatic_level: traction`: the surface area of a bin is counted in columns of one
 # spacing; the rest state is written here (relative to the run's working directory)
 TRACTION_CELL_OVER_SPACING = 1.0
+# fluid more than this above the fixed level keeps its weight after the rest step (a splash, a
+# film left on the roof: the potential barely moves for a few particles)
+TRACTION_LIFT_OVER_SPACING = 1.0
 TRACTION_REST_FILE = "traction_rest.txt"
 
 
@@ -208,7 +211,8 @@ def pair_section(p: SimulationParams, level_m: float | None = None,
                 hydro += f" break {surface_break_m:.9g}"
             if traction:
                 hydro += (f" traction {int(rest_step)} {n.traction_softness_over_spacing * s:.9g}"
-                          f" {TRACTION_CELL_OVER_SPACING * s:.9g} {rest_file}")
+                          f" {TRACTION_CELL_OVER_SPACING * s:.9g}"
+                          f" {TRACTION_LIFT_OVER_SPACING * s:.9g} {rest_file}")
     continuity = n.density == "continuity"
     if n.kernel != "lucy" or n.hydrostatic_subtraction or continuity:  # config.resolve: Morris
         lammps_plugin.require(n.kernel, n.hydrostatic_subtraction, continuity)

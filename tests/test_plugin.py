@@ -427,8 +427,9 @@ def test_surface_traction_is_the_gradient_of_its_potential(tmp_path):
     again. The rest state in FILE must be the statement's at the first positions: per bin the
     soft maximum L_b = Z + SOFT ln sum_i phi_b(x_i) exp((z_i - Z) / SOFT) (phi_b the hat
     functions of the bin centres), the stiffness K_b = rho0 g x the bin's columns of CELL x
-    CELL holding fluid. The forces must then be the pair sum with h = rho0 (C - g z) unclipped, the
-    weight cancelled for every particle (-m rho0 g / rho), and -grad U of
+    CELL holding fluid. The forces must then be the pair sum with h = rho0 (C - g z)
+    unclipped, the weight cancelled for every particle up to LIFT above the level
+    (-m rho0 g / rho; the top layer, above it, keeps its weight), and -grad U of
     U = 1/2 sum_b K_b (eta_b - L_b)^2 taken here by central differences of U itself (not of
     the plugin's analytic gradient): 1e-6 of the largest force. The traction moves the forces
     by more than 100x that tolerance (checked), and sums to the weight of the fluid lifted above
@@ -437,7 +438,7 @@ def test_surface_traction_is_the_gradient_of_its_potential(tmp_path):
     H, m = 2.4 * s, rho0 * s ** 3
     b_len, layer, offset = 4 * s, 0.5 * s, 0.5 * s
     C = grav * 2.5 * s                                    # the fixed level mid-block
-    soft, cell = 3 * s, s
+    soft, cell, lift = 3 * s, s, s
     Lx, Ly = 8 * s, 6 * s
     rest = tmp_path / "rest.txt"
     first = tmp_path / "first.txt"
@@ -447,6 +448,7 @@ def test_surface_traction_is_the_gradient_of_its_potential(tmp_path):
          "region fill block 0 8 0 6 -0.5 4.5", "create_atoms 1 region fill"],
         f"pair_style hybrid/overlay dcmdt/rhosum 1 dcmdt/sph lucy hydro 0 0 {-grav} {C:.17g} "
         f"surface {b_len:.17g} {layer:.17g} {offset:.17g} traction 0 {soft:.17g} {cell:.17g} "
+        f"{lift:.17g} "
         f"{rest.name}", s, m, rho0, c0, H,
         before=("run 0", f"write_dump all custom {first.name} id x y z c_rho modify sort id "
                 "format float %.17g", f"region crest block 0 {b_len / s} 0 6 -1 9",
@@ -504,11 +506,13 @@ def test_surface_traction_is_the_gradient_of_its_potential(tmp_path):
     h = np.where(like, rho0 * (C - grav * x[:, 2]), 0.0)      # unclipped: negative above
     coef = -m * m * ((p - h)[:, None] / rho[:, None] ** 2 + (p - h)[None, :] / rho[None, :] ** 2)
     f_ref = (np.where(inside, coef * dW, 0.0)[:, :, None] * unit).sum(axis=1)
-    f_ref[like, 2] += m * rho0 * grav / rho[like]
+    light = like & (x[:, 2] < C / grav + lift)  # up to LIFT above the level: weightless
+    f_ref[light, 2] += m * rho0 * grav / rho[light]
     scale = np.abs(f_ref + trac).max()
     assert np.abs(force - (f_ref + trac)).max() < 1e-6 * scale
     assert np.abs(trac).max() > 1e-4 * scale
-    assert (h < 0).sum() > 40                   # fluid above the level is weightless too
+    assert (h < 0).sum() > 40                   # p_h unclipped above the level
+    assert 20 < (like & ~light).sum() < 60      # the top layer, above LIFT: its weight kept
     # each bin's share sums to its weight above the rest level, pushed down
     lift = eta(x, like) - LK[:, 0]
     assert lift[0] > 0.1 * s and 0 <= lift[1] < lift[0]

@@ -35,11 +35,13 @@
    leaves the dynamic pressure, of the order of the flow's stresses. Without `hydro`, p_h = 0
    and the arithmetic is the stock style's (x - 0.0 is x).
 
-   `traction STEP SOFT CELL FILE` (after `surface ...`; docs/engine.md 7, "The free surface's
-   weight as a potential"): until step STEP the fixed level C. From STEP on every fluid particle
-   is weightless (p_h = rho0 (g . x + C), without the clip at the level, and the exact body
-   force; the level stays C, so the settled fluid's pair pressure does not jump at STEP), and
-   the free surface carries its weight as a potential of the particles,
+   `traction STEP SOFT CELL LIFT FILE` (after `surface ...`; docs/engine.md 7, "The free
+   surface's weight as a potential"): until step STEP the fixed level C. From STEP on every
+   fluid particle up to LIFT above the level is weightless (p_h = rho0 (g . x + C), without the
+   clip at the level, and the exact body force; the level stays C, so the settled fluid's pair
+   pressure does not jump at STEP), a splash higher than that keeps its weight (its body force
+   is not cancelled: the potential m |g| max(z - C / |g| - LIFT, 0)), and the free surface
+   carries its weight as a potential of the particles,
      U = 1/2 sum_b K_b (eta_b - L_b)^2,   eta_b = Z_b + SOFT ln sum_i phi_b(x_i) exp((z_i - Z_b) / SOFT),
    eta_b the soft maximum (scale SOFT) of the fluid's heights in axial bin b (the `surface`
    bins of BIN, and its break; its LAYER and OFFSET are not used), phi_b the hat functions of the bin centres (a partition of unity along the axis; not
@@ -137,8 +139,10 @@ class PairDcmdtSph : public dcmdt::PairBase {
       const double fi = ai.p;
       if (frozen) {                        // traction: weightless, and the surface's potential
         if (fluid_like(itype, rhoi)) {
-          const double w = -imass * rho0[itype] / rhoi;
-          oi.fx += w * g[0]; oi.fy += w * g[1]; oi.fz += w * g[2];
+          if (x[i][2] < level / -g[2] + trac_lift) {   // a splash above the lift keeps its weight
+            const double w = -imass * rho0[itype] / rhoi;
+            oi.fx += w * g[0]; oi.fy += w * g[1]; oi.fz += w * g[2];
+          }
           traction_force(x[i], oi);
         }
       } else if (hydro_p(itype, x[i], rhoi) > 0.0) {     // the hydrostatic state's gradient, exactly
@@ -214,14 +218,15 @@ class PairDcmdtSph : public dcmdt::PairBase {
     // `nodrho` (last): the density rate is left to dcmdt/rhosum's continuity update
     nodrho = narg > 1 && strcmp(arg[narg - 1], "nodrho") == 0;
     if (nodrho) narg--;
-    // `traction STEP SOFT CELL FILE` (last but nodrho)
-    traction = narg >= 15 && strcmp(arg[narg - 5], "traction") == 0;
+    // `traction STEP SOFT CELL LIFT FILE` (last but nodrho)
+    traction = narg >= 16 && strcmp(arg[narg - 6], "traction") == 0;
     if (traction) {
-      trac_step = utils::bnumeric(FLERR, arg[narg - 4], false, lmp);
-      trac_soft = utils::numeric(FLERR, arg[narg - 3], false, lmp);
-      trac_cell = utils::numeric(FLERR, arg[narg - 2], false, lmp);
+      trac_step = utils::bnumeric(FLERR, arg[narg - 5], false, lmp);
+      trac_soft = utils::numeric(FLERR, arg[narg - 4], false, lmp);
+      trac_cell = utils::numeric(FLERR, arg[narg - 3], false, lmp);
+      trac_lift = utils::numeric(FLERR, arg[narg - 2], false, lmp);
       trac_file = arg[narg - 1];
-      narg -= 5;
+      narg -= 6;
     }
     if ((narg != 1 && narg != 6 && narg != 10 && narg != 12)
         || (strcmp(arg[0], "lucy") != 0 && strcmp(arg[0], "wendland") != 0)
@@ -230,9 +235,9 @@ class PairDcmdtSph : public dcmdt::PairBase {
         || (narg == 12 && strcmp(arg[10], "break") != 0)
         || (traction && narg < 10))
       error->all(FLERR, "pair_style dcmdt/sph lucy|wendland [hydro GX GY GZ C [surface BIN "
-                 "LAYER OFFSET [break X] [traction STEP SOFT CELL FILE]]] [nodrho]");
-    if (traction && (trac_soft <= 0.0 || trac_cell <= 0.0))
-      error->all(FLERR, "pair_style dcmdt/sph: traction needs SOFT > 0 and CELL > 0");
+                 "LAYER OFFSET [break X] [traction STEP SOFT CELL LIFT FILE]]] [nodrho]");
+    if (traction && (trac_soft <= 0.0 || trac_cell <= 0.0 || trac_lift < 0.0))
+      error->all(FLERR, "pair_style dcmdt/sph: traction needs SOFT > 0, CELL > 0, LIFT >= 0");
     frozen = 0;
     wendland = strcmp(arg[0], "wendland") == 0;
     hydro = narg >= 6;
@@ -517,7 +522,7 @@ class PairDcmdtSph : public dcmdt::PairBase {
   // maximum L_b, the stiffness K_b, and now Z_b, S_b, eta_b
   int traction = 0, frozen = 0;
   bigint trac_step = 0;
-  double trac_soft = 0.0, trac_cell = 0.0;
+  double trac_soft = 0.0, trac_cell = 0.0, trac_lift = 0.0;
   std::string trac_file;
   std::vector<double> potZ, potS, potEta, potL, potK;
   double **cut = nullptr, **viscosity = nullptr;
