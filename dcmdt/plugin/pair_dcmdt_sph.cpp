@@ -341,7 +341,7 @@ class PairDcmdtSph : public dcmdt::PairBase {
     top.assign(nbins, EMPTY);
     for (int k = 0; k < nlocal; k++) {
       const int t = type[k];
-      if (rho0[t] == 0.0 || rho[k] < 0.7 * rho0[t]) continue;
+      if (!fluid_like(t, rho[k])) continue;
       const int b = bin_of(x[k][0]);
       const double q = -(g[0] * x[k][0] + g[1] * x[k][1] + g[2] * x[k][2]);
       if (q > work[b]) work[b] = q;
@@ -350,7 +350,7 @@ class PairDcmdtSph : public dcmdt::PairBase {
     work.assign(2 * nbins, 0.0);
     for (int k = 0; k < nlocal; k++) {
       const int t = type[k];
-      if (rho0[t] == 0.0 || rho[k] < 0.7 * rho0[t]) continue;
+      if (!fluid_like(t, rho[k])) continue;
       const int b = bin_of(x[k][0]);
       const double q = -(g[0] * x[k][0] + g[1] * x[k][1] + g[2] * x[k][2]);
       if (q >= top[b] - layer) { work[b] += q; work[nbins + b] += 1.0; }
