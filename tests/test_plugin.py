@@ -234,6 +234,33 @@ def _one_evaluation_at_rest(tmp_path, name: str, boundary: str, box: list[str],
     return d[:, 1:4], d[:, 4], d[:, 5:8]
 
 
+def _tait(rho, rho0: float, c0: float):
+    """Tait's pressure with exponent 7, the stock sph/taitwater's."""
+    return c0 ** 2 * rho0 / 7 * ((rho / rho0) ** 7 - 1)
+
+
+def _pressure_pair_forces(x, P, rho, m: float, H: float, periods, kernel=kernels.lucy):
+    """The SPH pressure pair sum F_i = -sum_j m^2 (P_i/rho_i^2 + P_j/rho_j^2) W'(r_ij) e_ij,
+    evaluated here in numpy, independently of the plugin: the minimum image along each axis
+    whose period is given (None: not periodic; H < period / 2), W = N kernel(r / H) / H^3 with
+    N the numerical normalisation (kernels.normalisation_3d), W' by central differences (step
+    1e-6 H, error ~1e-9). P is each particle's pair pressure: the Tait pressure less any
+    hydrostatic state."""
+    sep = x[:, None, :] - x[None, :, :]
+    for k, period in enumerate(periods):
+        if period is not None:
+            sep[:, :, k] -= period * np.round(sep[:, :, k] / period)
+    r = np.linalg.norm(sep, axis=2)
+    norm = kernels.normalisation_3d(kernel)
+    W = lambda rr: norm * kernel(rr / H) / H ** 3
+    inside = ~np.eye(len(x), dtype=bool) & (r < H)
+    step = 1e-6 * H
+    dW = (W(r + step) - W(r - step)) / (2 * step)
+    unit = np.divide(sep, r[:, :, None], out=np.zeros_like(sep), where=inside[:, :, None])
+    coef = -m * m * (P[:, None] / rho[:, None] ** 2 + P[None, :] / rho[None, :] ** 2)
+    return (np.where(inside, coef * dW, 0.0)[:, :, None] * unit).sum(axis=1)
+
+
 @pytest.mark.lammps
 def test_wendland_density_and_pressure_force_match_their_formulas(tmp_path):
     """The Wendland kernel of `dcmdt/rhosum ... wendland` and `dcmdt/sph wendland` against the
@@ -262,13 +289,8 @@ def test_wendland_density_and_pressure_force_match_their_formulas(tmp_path):
     rho_ref = m * (W(0.0) + np.where(off, W(r), 0.0).sum(axis=1))
     assert np.abs(rho / rho_ref - 1).max() < 1e-9
     assert 0.003 < np.abs(rho_ref / rho0 - 1).max() < 0.3      # the jitter moved the densities
-    p = c0 ** 2 * rho0 / 7 * ((rho_ref / rho0) ** 7 - 1)
-    step = 1e-6 * H
-    dW = (W(r + step) - W(r - step)) / (2 * step)
-    inside = off & (r < H)
-    unit = np.divide(sep, r[:, :, None], out=np.zeros_like(sep), where=inside[:, :, None])
-    coef = -m * m * (p[:, None] / rho_ref[:, None] ** 2 + p[None, :] / rho_ref[None, :] ** 2)
-    f_ref = (np.where(inside, coef * dW, 0.0)[:, :, None] * unit).sum(axis=1)
+    f_ref = _pressure_pair_forces(x, _tait(rho_ref, rho0, c0), rho_ref, m, H, (L, L, L),
+                                  kernels.wendland_c2)
     assert np.abs(force - f_ref).max() < 1e-6 * np.abs(f_ref).max()
 
 
@@ -295,33 +317,20 @@ def test_hydrostatic_subtraction_forces_match_their_formula(tmp_path):
          f"region fill block 0 {n} 0 {n} 0 {n - 0.5}", "create_atoms 1 region fill"],
         f"pair_style hybrid/overlay dcmdt/rhosum 1 dcmdt/sph lucy hydro 0 0 {-grav} {C:.17g}",
         s, m, rho0, c0, H)
-    sep = x[:, None, :] - x[None, :, :]
-    sep[:, :, :2] -= L * np.round(sep[:, :, :2] / L)    # minimum image in x, y (H < L / 2)
-    r = np.linalg.norm(sep, axis=2)
-    K = kernels.normalisation_3d(kernels.lucy)
-    W = lambda rr: K * kernels.lucy(rr / H) / H ** 3
-    off = ~np.eye(len(x), dtype=bool)
-    inside = off & (r < H)
-    p = c0 ** 2 * rho0 / 7 * ((rho / rho0) ** 7 - 1)
+    p = _tait(rho, rho0, c0)
     h_lin = rho0 * (-grav * x[:, 2] + C)                # the hydrostatic state, unclamped
-    h_own = np.maximum(h_lin, 0.0)
-    h_seen = h_own[None, :]                             # z has no images
+    h_own = np.maximum(h_lin, 0.0)                      # (z has no images: each its own)
     assert 50 < (h_lin < 0).sum() < 166                 # particles on both sides of the level
-    step = 1e-6 * H
-    dW = (W(r + step) - W(r - step)) / (2 * step)
-    unit = np.divide(sep, r[:, :, None], out=np.zeros_like(sep), where=inside[:, :, None])
 
-    def reference(h_i, h_j, body):
-        coef = -m * m * ((p - h_i)[:, None] / rho[:, None] ** 2
-                         + (p[None, :] - h_j) / rho[None, :] ** 2)
-        f = (np.where(inside, coef * dW, 0.0)[:, :, None] * unit).sum(axis=1)
+    def reference(h, body):
+        f = _pressure_pair_forces(x, p - h, rho, m, H, (L, L, None))
         f[:, 2] += body * m * rho0 * grav / rho
         return f
-    f_ref = reference(h_own, h_seen, (h_own > 0).astype(float))
+    f_ref = reference(h_own, (h_own > 0).astype(float))
     assert np.abs(force - f_ref).max() < 1e-6 * np.abs(f_ref).max()
-    f_plain = reference(np.zeros_like(h_own), np.zeros_like(h_seen), 0.0)
+    f_plain = reference(np.zeros_like(h_own), 0.0)
     assert np.abs(f_plain - f_ref).max() > 1e-2 * np.abs(f_ref).max()
-    f_unclamped = reference(h_lin, h_lin[None, :], 1.0)
+    f_unclamped = reference(h_lin, 1.0)
     assert np.abs(f_unclamped - f_ref).max() > 1e-2 * np.abs(f_ref).max()
 
 
@@ -379,21 +388,11 @@ def test_surface_level_follows_each_side_of_its_break(tmp_path):
         s, m, rho0, c0, H)
     assert len(x) == 216 + 108
     Ly = 6 * s
-    sep = x[:, None, :] - x[None, :, :]
-    sep[:, :, 1] -= Ly * np.round(sep[:, :, 1] / Ly)    # minimum image in y (H < Ly / 2)
-    r = np.linalg.norm(sep, axis=2)
-    K = kernels.normalisation_3d(kernels.lucy)
-    W = lambda rr: K * kernels.lucy(rr / H) / H ** 3
-    inside = ~np.eye(len(x), dtype=bool) & (r < H)
-    step = 1e-6 * H
-    dW = (W(r + step) - W(r - step)) / (2 * step)
-    unit = np.divide(sep, r[:, :, None], out=np.zeros_like(sep), where=inside[:, :, None])
-    p = c0 ** 2 * rho0 / 7 * ((rho / rho0) ** 7 - 1)
+    p = _tait(rho, rho0, c0)
 
     def reference(level, slope):
         h = rho0 * np.maximum(level - grav * x[:, 2], 0.0)
-        coef = -m * m * ((p - h)[:, None] / rho[:, None] ** 2 + (p - h)[None, :] / rho[None, :] ** 2)
-        f = (np.where(inside, coef * dW, 0.0)[:, :, None] * unit).sum(axis=1)
+        f = _pressure_pair_forces(x, p - h, rho, m, H, (None, Ly, None))
         below = h > 0
         f[below, 0] -= m * rho0 * slope[below] / rho[below]
         f[below, 2] += m * rho0 * grav / rho[below]
@@ -493,19 +492,8 @@ def test_surface_traction_is_the_gradient_of_its_potential(tmp_path):
             up, dn = x.copy(), x.copy()
             up[i, k] += step; dn[i, k] -= step
             trac[i, k] = -(U(up) - U(dn)) / (2 * step)
-    sep = x[:, None, :] - x[None, :, :]
-    sep[:, :, 0] -= Lx * np.round(sep[:, :, 0] / Lx)
-    sep[:, :, 1] -= Ly * np.round(sep[:, :, 1] / Ly)
-    r = np.linalg.norm(sep, axis=2)
-    K = kernels.normalisation_3d(kernels.lucy)
-    W = lambda rr: K * kernels.lucy(rr / H) / H ** 3
-    inside = ~np.eye(len(x), dtype=bool) & (r < H)
-    dW = (W(r + 1e-6 * H) - W(r - 1e-6 * H)) / (2e-6 * H)
-    unit = np.divide(sep, r[:, :, None], out=np.zeros_like(sep), where=inside[:, :, None])
-    p = c0 ** 2 * rho0 / 7 * ((rho / rho0) ** 7 - 1)
     h = np.where(like, rho0 * (C - grav * x[:, 2]), 0.0)      # unclipped: negative above
-    coef = -m * m * ((p - h)[:, None] / rho[:, None] ** 2 + (p - h)[None, :] / rho[None, :] ** 2)
-    f_ref = (np.where(inside, coef * dW, 0.0)[:, :, None] * unit).sum(axis=1)
+    f_ref = _pressure_pair_forces(x, _tait(rho, rho0, c0) - h, rho, m, H, (Lx, Ly, None))
     light = like & (x[:, 2] < C / grav + lift)  # up to LIFT above the level: weightless
     f_ref[light, 2] += m * rho0 * grav / rho[light]
     scale = np.abs(f_ref + trac).max()
