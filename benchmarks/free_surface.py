@@ -78,13 +78,13 @@ def pair_pressure_by_layer(p, position_m: np.ndarray, rho: np.ndarray, edges: np
     the summation density less the hydrostatic state below the subtraction's level, the fixed
     one (the initial free surface) or the surface one (`lammps_input.surface_level`, bins from
     the weir); with the traction, the fixed level without the clip (from the wave's start,
-    when its rest state is frozen)."""
+    when its rest state is frozen); with `rest_density: uniform` the Tait pressure itself."""
     n, rho0, s = p.numerics, p.fluid.rho0_kg_m3, p.numerics.fluid_spacing_m
     height = geo.fluid_height(position_m, p.fluid.gravity_direction)
     x = position_m[:, 0]
     clip = 0.0
-    if not n.hydrostatic_subtraction:                    # no subtraction: p_h = 0
-        level = np.full(len(x), -np.inf)
+    if not n.hydrostatic_subtraction or n.rest_density == "uniform":
+        level = np.full(len(x), -np.inf)                 # the pair forces take p itself
     elif n.hydrostatic_level == "surface":
         b_len = lammps_input.SURFACE_BIN_OVER_SPACING * s
         weir = p.geometry.weir_x_m

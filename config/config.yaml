@@ -92,6 +92,12 @@ numerics:
                                      # option, not yet the default: docs/engine.md 7, "The free
                                      # surface's weight as a potential")
     # traction_softness_over_spacing: 3.0   # `traction`: the soft maximum's height scale
+    # rest_density: hydrostatic      # (unset = hydrostatic) the subtracted fluid's density at
+                                     # rest: `hydrostatic`, compressed by its weight (1-1.5 % at
+                                     # the bottom wall at c0 = 5 m/s); `uniform`, rho0 at every
+                                     # depth, its density carrying only the pressure beyond the
+                                     # hydrostatic state (an option, not yet the default:
+                                     # docs/engine.md 7, "A fluid uniform at rest")
   paper:
     c0_m_s: 0.1
     density: summation               # sph/rhosum with h_density

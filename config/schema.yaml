@@ -61,6 +61,7 @@ definitions:
       hydrostatic_subtraction: {type: boolean}
       hydrostatic_level: {enum: [fixed, surface, traction]}
       traction_softness_over_spacing: {type: number, exclusiveMinimum: 0, maximum: 10}
+      rest_density: {enum: [hydrostatic, uniform]}
       kernel: {enum: [lucy, wendland]}
 properties:
   geometry:

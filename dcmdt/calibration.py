@@ -30,7 +30,7 @@ CANDIDATE_FACTORS = (1.0, 0.7, 0.5, 0.35)
 NOT_IN_THE_KEY = ("morris_viscosity_pa_s", "morris_from_config", "morris_effective_pa_s",
                   "settle_s", "settle_damping_per_s", "density_bound", "drive_refresh_steps",
                   "hydrostatic_initial_density", "hydrostatic_level",
-                  "traction_softness_over_spacing")
+                  "traction_softness_over_spacing", "rest_density")
 
 
 def _key(p: SimulationParams) -> str:

@@ -304,6 +304,11 @@ class NumericsParams:
     hydrostatic_level: str = "fixed"
     # `traction`: the soft maximum's height scale, in fluid spacings
     traction_softness_over_spacing: float = 3.0
+    # the density of the subtracted fluid at rest: `hydrostatic`, compressed by its weight
+    # (rho0 g depth / c0^2: its density carries the whole pressure); `uniform`, rho0 at every
+    # depth (its density carries the pressure beyond the hydrostatic state; docs/engine.md 7,
+    # "A fluid uniform at rest")
+    rest_density: str = "hydrostatic"
 
     def fluid_particle_mass_kg(self, rho0_kg_m3: float) -> float:
         return rho0_kg_m3 * self.fluid_spacing_m ** 3 * self.fluid_mass_factor
@@ -544,7 +549,17 @@ def resolve(cfg: Mapping, for_run: bool = True) -> SimulationParams:
         fluid_mass_factor=_fluid_mass_factor(nset),
         hydrostatic_subtraction=bool(nset.get("hydrostatic_subtraction", False)),
         hydrostatic_level=nset.get("hydrostatic_level", "fixed"),
-        traction_softness_over_spacing=nset.get("traction_softness_over_spacing", 3.0))
+        traction_softness_over_spacing=nset.get("traction_softness_over_spacing", 3.0),
+        rest_density=nset.get("rest_density", "hydrostatic"))
+    if numerics.rest_density != "hydrostatic" and (not numerics.hydrostatic_subtraction
+                                                   or numerics.hydrostatic_initial_density):
+        raise ConfigError(
+            f"config key 'numerics.{run_cfg['numerics']}.rest_density' has value "
+            f"{numerics.rest_density!r} with hydrostatic_subtraction "
+            f"{str(numerics.hydrostatic_subtraction).lower()} and hydrostatic_initial_density "
+            f"{str(numerics.hydrostatic_initial_density).lower()}; allowed: 'hydrostatic', or "
+            "'uniform' with hydrostatic_subtraction true and hydrostatic_initial_density false "
+            "(the fluid it describes is uncompressed at rest)")
     if numerics.hydrostatic_level != "fixed" and not numerics.hydrostatic_subtraction:
         raise ConfigError(
             f"config key 'numerics.{run_cfg['numerics']}.hydrostatic_level' has value "

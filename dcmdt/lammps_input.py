@@ -81,8 +81,10 @@ def write_data(path: Path, particles: geo.Particles, p: SimulationParams) -> Non
     rho = np.full(n, p.fluid.rho0_kg_m3)
     fluid = particles.atom_type == geo.FLUID
     # the continuity density is the fluid's own state (no summation resets it): it starts in
-    # the hydrostatic balance its Tait pressure needs
-    if p.numerics.hydrostatic_initial_density or p.numerics.density == "continuity":
+    # the hydrostatic balance its Tait pressure needs (at rho0 where the density carries only
+    # the pressure beyond the hydrostatic state, `rest_density: uniform`)
+    if p.numerics.hydrostatic_initial_density or (p.numerics.density == "continuity"
+                                                  and p.numerics.rest_density != "uniform"):
         height = geo.fluid_height(pos[fluid], p.fluid.gravity_direction)
         rho[fluid] = geo.hydrostatic_density(height, particles.fluid_level_z_m,
                                              p.fluid.rho0_kg_m3, p.numerics.c0_m_s,
@@ -213,6 +215,8 @@ def pair_section(p: SimulationParams, level_m: float | None = None,
                 hydro += (f" traction {int(rest_step)} {n.traction_softness_over_spacing * s:.9g}"
                           f" {TRACTION_CELL_OVER_SPACING * s:.9g}"
                           f" {TRACTION_LIFT_OVER_SPACING * s:.9g} {rest_file}")
+        if n.rest_density == "uniform":  # the density carries the pressure beyond p_h
+            hydro += " uniform"
     continuity = n.density == "continuity"
     if n.kernel != "lucy" or n.hydrostatic_subtraction or continuity:  # config.resolve: Morris
         lammps_plugin.require(n.kernel, n.hydrostatic_subtraction, continuity)

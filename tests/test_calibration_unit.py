@@ -14,7 +14,8 @@ from dcmdt.verification import kolmogorov_input
 # a changed value for each numerics field the key leaves out (not the coefficient itself)
 CHANGED = {"settle_s": 0.3, "settle_damping_per_s": 7.0, "density_bound": 0.5,
            "drive_refresh_steps": 3, "hydrostatic_initial_density": True,
-           "hydrostatic_level": "surface", "traction_softness_over_spacing": 2.0}
+           "hydrostatic_level": "surface", "traction_softness_over_spacing": 2.0,
+           "rest_density": "uniform"}
 
 
 # the consistent numerics at the paper's resolution, on the stock styles: the hydrostatic

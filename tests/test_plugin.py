@@ -295,18 +295,22 @@ def test_wendland_density_and_pressure_force_match_their_formulas(tmp_path):
 
 
 @pytest.mark.lammps
-def test_hydrostatic_subtraction_forces_match_their_formula(tmp_path):
-    """`dcmdt/sph lucy hydro GX GY GZ C` against its formula evaluated here: the jittered
-    lattice of the Wendland test (216 particles at rest), periodic in x and y but not along
-    gravity (-z; a hydrostatic field has no periodic image), Lucy's kernel, the level mid-box.
-    F_i = -sum_j m^2 ((p_i - h_i)/rho_i^2 + (p_j - h_j)/rho_j^2)
+@pytest.mark.parametrize("uniform", [False, True], ids=["hydrostatic", "uniform"])
+def test_hydrostatic_subtraction_forces_match_their_formula(tmp_path, uniform):
+    """`dcmdt/sph lucy hydro GX GY GZ C [uniform]` against its formula evaluated here: the
+    jittered lattice of the Wendland test (216 particles at rest), periodic in x and y but not
+    along gravity (-z; a hydrostatic field has no periodic image), Lucy's kernel, the level
+    mid-box. F_i = -sum_j m^2 ((p_i - h_i)/rho_i^2 + (p_j - h_j)/rho_j^2)
     W'(r_ij) e_ij - [h_i > 0] m rho0 g / rho_i, with h = rho0 max(g . x + C, 0) at each
     particle's own position (its x, y images have the same) and rho the densities LAMMPS used
     (dumped): below the level the hydrostatic state is subtracted, above it the forces are the
-    plain ones (a particle lifted above the level has its weight). Tolerance 1e-6 of the largest
-    force (W' by central differences); the hydrostatic part moves the forces by far more
-    (checked), and so does the clamp at the level (checked: the unclamped state of the
-    style before 2026-12-22 fails), so a wrong sign, level, clamp or body term fails."""
+    plain ones (a particle lifted above the level has its weight). With `uniform` (the density
+    carries only the pressure beyond the hydrostatic state) the pair forces take p itself, h = 0
+    in them, and the body term is the same. Tolerance 1e-6 of the largest force (W' by central
+    differences); the hydrostatic part moves the forces by far more (checked), and so do the
+    clamp at the level (checked: the unclamped state of the style before 2026-12-22 fails) and
+    the other form of the pair pressure (checked), so a wrong sign, level, clamp, body term or
+    form fails."""
     s, n, rho0, c0, grav = 0.004, 6, 1017.0, 5.0, 9.81
     H, m = 2.4 * s, rho0 * s ** 3
     L = n * s
@@ -315,8 +319,8 @@ def test_hydrostatic_subtraction_forces_match_their_formula(tmp_path):
         tmp_path, "h", "p p f",
         [f"region box block 0 {n} 0 {n} -1 {n + 1}", "create_box 1 box",
          f"region fill block 0 {n} 0 {n} 0 {n - 0.5}", "create_atoms 1 region fill"],
-        f"pair_style hybrid/overlay dcmdt/rhosum 1 dcmdt/sph lucy hydro 0 0 {-grav} {C:.17g}",
-        s, m, rho0, c0, H)
+        f"pair_style hybrid/overlay dcmdt/rhosum 1 dcmdt/sph lucy hydro 0 0 {-grav} {C:.17g}"
+        + (" uniform" if uniform else ""), s, m, rho0, c0, H)
     p = _tait(rho, rho0, c0)
     h_lin = rho0 * (-grav * x[:, 2] + C)                # the hydrostatic state, unclamped
     h_own = np.maximum(h_lin, 0.0)                      # (z has no images: each its own)
@@ -326,12 +330,16 @@ def test_hydrostatic_subtraction_forces_match_their_formula(tmp_path):
         f = _pressure_pair_forces(x, p - h, rho, m, H, (L, L, None))
         f[:, 2] += body * m * rho0 * grav / rho
         return f
-    f_ref = reference(h_own, (h_own > 0).astype(float))
-    assert np.abs(force - f_ref).max() < 1e-6 * np.abs(f_ref).max()
+    below = (h_own > 0).astype(float)
+    f_sub, f_uni = reference(h_own, below), reference(np.zeros_like(h_own), below)
+    f_ref, f_other = (f_uni, f_sub) if uniform else (f_sub, f_uni)
+    scale = np.abs(f_ref).max()
+    assert np.abs(force - f_ref).max() < 1e-6 * scale
+    assert np.abs(f_other - f_ref).max() > 1e-2 * scale
     f_plain = reference(np.zeros_like(h_own), 0.0)
-    assert np.abs(f_plain - f_ref).max() > 1e-2 * np.abs(f_ref).max()
-    f_unclamped = reference(h_lin, 1.0)
-    assert np.abs(f_unclamped - f_ref).max() > 1e-2 * np.abs(f_ref).max()
+    assert np.abs(f_plain - f_ref).max() > 1e-2 * scale
+    f_unclamped = reference(0.0 if uniform else h_lin, 1.0)
+    assert np.abs(f_unclamped - f_ref).max() > 1e-2 * scale
 
 
 @pytest.mark.lammps

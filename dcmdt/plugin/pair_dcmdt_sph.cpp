@@ -1,7 +1,7 @@
 /* dcmdt: the fluid momentum of sph/taitwater/morris (3d) with a choice of kernel, as a LAMMPS
    plugin pair style (docs/engine.md 7).
 
-   pair_style dcmdt/sph KERNEL [hydro GX GY GZ C [surface ... [traction ...]]] [nodrho]
+   pair_style dcmdt/sph KERNEL [hydro GX GY GZ C [surface ... [traction ...]] [uniform]] [nodrho]
    KERNEL: lucy | wendland
    pair_coeff I J rho0 c0 eta_Morris h
 
@@ -54,6 +54,13 @@
    tractions that preceded it pumped energy into the DCM's fluid, docs/engine.md 7). The rest
    state is written to FILE at STEP and read back from it by a run resumed after STEP, so a
    resumed run is the uninterrupted one.
+
+   `uniform` (after `hydro ...`; docs/engine.md 7, "A fluid uniform at rest"): the pair forces
+   take the Tait pressure p itself, the body force stays the exact -m_i rho0 g / rho_i below the
+   level. The fluid's pressure is then p_h + p, its density carries only the pressure beyond
+   the hydrostatic state, and at rest it is rho0 at every depth (without `uniform` p_h + (p -
+   p_h): the density carries the whole pressure and is compressed by rho0 g depth / c0^2, 1-1.5 %
+   at the DCM's bottom wall at c0 = 5 m/s). The pair pressure at rest is zero either way.
 
    `nodrho`: the style leaves atom->drho as it is (0 after LAMMPS clears it), so fix sph's
    density kicks add nothing: the density is then dcmdt/rhosum's `continuity` update, which
@@ -118,7 +125,8 @@ class PairDcmdtSph : public dcmdt::PairBase {
       if (rho0[t] != 0.0) {
         const double tmp = rho[k] / rho0[t];
         const double p3 = tmp * tmp * tmp;
-        a.p = (B[t] * (p3 * p3 * tmp - 1.0) - hydro_p(t, x[k], rho[k])) / (rho[k] * rho[k]);
+        const double ph = uniform ? 0.0 : hydro_p(t, x[k], rho[k]);
+        a.p = (B[t] * (p3 * p3 * tmp - 1.0) - ph) / (rho[k] * rho[k]);
       } else {
         a.p = 0.0;
       }
@@ -218,7 +226,10 @@ class PairDcmdtSph : public dcmdt::PairBase {
     // `nodrho` (last): the density rate is left to dcmdt/rhosum's continuity update
     nodrho = narg > 1 && strcmp(arg[narg - 1], "nodrho") == 0;
     if (nodrho) narg--;
-    // `traction STEP SOFT CELL LIFT FILE` (last but nodrho)
+    // `uniform` (last but nodrho): the density carries the pressure beyond the hydrostatic state
+    uniform = narg > 6 && strcmp(arg[narg - 1], "uniform") == 0;
+    if (uniform) narg--;
+    // `traction STEP SOFT CELL LIFT FILE` (last but uniform, nodrho)
     traction = narg >= 16 && strcmp(arg[narg - 6], "traction") == 0;
     if (traction) {
       trac_step = utils::bnumeric(FLERR, arg[narg - 5], false, lmp);
@@ -235,7 +246,7 @@ class PairDcmdtSph : public dcmdt::PairBase {
         || (narg == 12 && strcmp(arg[10], "break") != 0)
         || (traction && narg < 10))
       error->all(FLERR, "pair_style dcmdt/sph lucy|wendland [hydro GX GY GZ C [surface BIN "
-                 "LAYER OFFSET [break X] [traction STEP SOFT CELL LIFT FILE]]] [nodrho]");
+                 "LAYER OFFSET [break X] [traction STEP SOFT CELL LIFT FILE]] [uniform]] [nodrho]");
     if (traction && (trac_soft <= 0.0 || trac_cell <= 0.0 || trac_lift < 0.0))
       error->all(FLERR, "pair_style dcmdt/sph: traction needs SOFT > 0, CELL > 0, LIFT >= 0");
     frozen = 0;
@@ -520,7 +531,7 @@ class PairDcmdtSph : public dcmdt::PairBase {
   int fluid_like(int t, double rho_k) const { return rho0[t] != 0.0 && rho_k >= 0.7 * rho0[t]; }
   // `traction`: its settings, whether the rest state is frozen, and per bin: the rest soft
   // maximum L_b, the stiffness K_b, and now Z_b, S_b, eta_b
-  int traction = 0, frozen = 0;
+  int traction = 0, frozen = 0, uniform = 0;
   bigint trac_step = 0;
   double trac_soft = 0.0, trac_cell = 0.0, trac_lift = 0.0;
   std::string trac_file;
