@@ -23,6 +23,8 @@ from .conftest import run_cli
                                                         "lucy", "wendland"]),
     ({"numerics": {"consistent": {"hydrostatic_level": "moving"}}},
      ["numerics.consistent.hydrostatic_level", "moving", "fixed", "surface"]),
+    ({"numerics": {"consistent": {"rest_density": "compressed"}}},
+     ["numerics.consistent.rest_density", "compressed", "hydrostatic", "uniform"]),
 ])
 def test_invalid_config_names_key_value_and_allowed(overrides, words):
     with pytest.raises(ConfigError) as err:
@@ -59,6 +61,20 @@ def test_a_surface_level_needs_the_hydrostatic_subtraction():
         resolve(cfg)
     for w in ("numerics.consistent.hydrostatic_level", "'surface'", "'fixed'",
               "hydrostatic_subtraction true"):
+        assert w in str(err.value), (w, str(err.value))
+
+
+@pytest.mark.parametrize("other", [{"hydrostatic_subtraction": False},
+                                   {"hydrostatic_initial_density": True}])
+def test_a_uniform_rest_density_needs_the_subtraction_and_an_uncompressed_start(other):
+    """`rest_density: uniform` describes the subtracted fluid (rho0 at every depth at rest):
+    without the subtraction, or with the start compressed by the fluid's weight, it stops at
+    the config, naming the key, its value and what is allowed."""
+    cfg = load_config("test", {"numerics": {"consistent": {"rest_density": "uniform", **other}}})
+    with pytest.raises(ConfigError) as err:
+        resolve(cfg)
+    for w in ("numerics.consistent.rest_density", "'uniform'", "'hydrostatic'",
+              "hydrostatic_subtraction true and hydrostatic_initial_density false"):
         assert w in str(err.value), (w, str(err.value))
 
 

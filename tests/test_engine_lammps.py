@@ -266,3 +266,39 @@ def test_out_directory_holding_another_run(slow_run):
                    check=False)
     assert proc.returncode == 2 and "complete run" in proc.stderr
     assert (out / "run.json").read_text() == before
+
+
+def test_the_settled_fluids_density_is_the_rest_state_it_is_told(tmp_path):
+    """The subtracted fluid at rest, after settling (the wave's first frame, test profile,
+    fill 0.8, 0.25 s): with `rest_density: hydrostatic` (the default) its density carries
+    the hydrostatic pressure, so in the bulk it grows with depth as rho0 g / c0^2 (weakly
+    compressible theory: 0.392 per m at c0 = 5 m/s, within 10 %; measured 0.955 x here,
+    0.96-0.98 x at quick and paper resolution); with `uniform` it is rho0 at every depth (slope within 5 % of the
+    hydrostatic one, the bulk's mean within 0.05 % of rho0; measured 0 and 0: every particle
+    at rho0 to 6 digits). The bulk: fluid-like particles more than 2 spacings inside the
+    lumen's wall and below the top, between the caecum's cap and the flexure's weir; a
+    least-squares line of rho / rho0 - 1 against height."""
+    common = ("--profile", "test", "--speed", "fast", "--fill", "0.8", "--duration", "0.25",
+              "--ranks", "1")
+    procs = {r: start_simulation(tmp_path / r, *common, "--set",
+                                 f"numerics.consistent.rest_density={r}")
+             for r in ("hydrostatic", "uniform")}
+    assert all(proc.wait() == 0 for proc in procs.values())
+    fits = {}
+    for r in procs:
+        out = tmp_path / r
+        p = trajectory.run_params(out)
+        frame = next(trajectory.frames(out))
+        rho0, s, radius = p.fluid.rho0_kg_m3, p.numerics.fluid_spacing_m, p.geometry.lumen_radius_m
+        x, y, z = frame.position_m.T
+        dev = frame.density_kg_m3 / rho0 - 1
+        lumen = (dev > -0.3) & (x > 0.05) & (x < p.geometry.weir_x_m - 0.02)
+        bulk = lumen & (np.hypot(y, z) < radius - 2 * s) & (z < z[lumen].max() - 2 * s)
+        assert bulk.sum() > 300
+        slope, _ = np.polyfit(z[bulk], dev[bulk], 1)
+        fits[r] = (slope, dev[bulk].mean(), p.fluid.gravity_m_s2 / p.numerics.c0_m_s ** 2)
+    slope, mean, theory = fits["hydrostatic"]
+    assert -slope == pytest.approx(theory, rel=0.1), fits
+    assert mean > 0.002
+    slope, mean, theory = fits["uniform"]
+    assert abs(slope) < 0.05 * theory and abs(mean) < 5e-4, fits
