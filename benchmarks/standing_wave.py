@@ -1,9 +1,10 @@
 """A standing gravity wave on the twin's free surface (dcmdt.verification.standing_wave): its
-frequency against linear theory, omega = sqrt(g k tanh kH), and its decay, for four schemes at
-each c0 asked for: the default (the hydrostatic subtraction with its fixed level), `stock`
-(without the subtraction, the default until 2026-12-22), `surface` (the subtraction with
-numerics.consistent.hydrostatic_level: surface) and `traction` (hydrostatic_level: traction).
-Prints JSON; each case's fitted series too.
+frequency against linear theory, omega = sqrt(g k tanh kH), and its decay, for the schemes
+asked for (`--schemes`, default all five) at each c0 asked for: the default (the hydrostatic
+subtraction with its fixed level), `stock` (without the subtraction, the default until
+2026-12-22), `surface` (the subtraction with numerics.consistent.hydrostatic_level: surface),
+`traction` (hydrostatic_level: traction) and `uniform` (the default's level with
+rest_density: uniform). Prints JSON; each case's fitted series too.
 
     python benchmarks/standing_wave.py                        # paper's 2.35 mm, c0 = 5 and 10
     python benchmarks/standing_wave.py --profile quick --c0 5 --wavelength-cells 24 --depth-cells 8
@@ -25,6 +26,12 @@ from dcmdt.config import ConfigError, load_config, resolve, with_sets  # noqa: E
 from dcmdt.verification import standing_wave  # noqa: E402
 
 
+SCHEMES = {"default": {}, "stock": {"hydrostatic_subtraction": False},
+           "surface": {"hydrostatic_level": "surface"},
+           "traction": {"hydrostatic_level": "traction"},
+           "uniform": {"rest_density": "uniform"}}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--profile", default="paper", choices=("test", "quick", "paper"))
@@ -37,16 +44,19 @@ def main() -> None:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="any config key, as `dcmdt simulate --set` (repeatable)")
     ap.add_argument("--jobs", type=int, default=2, help="cases run side by side, one rank each")
+    ap.add_argument("--schemes", default=",".join(SCHEMES),
+                    help="comma-separated schemes to run (default: all)")
     args = ap.parse_args()
+    schemes = {name: SCHEMES.get(name) for name in args.schemes.split(",")}
+    if not all(keys is not None for keys in schemes.values()):
+        ap.error(f"argument --schemes has value {args.schemes!r}; allowed: comma-separated "
+                 f"names among {', '.join(SCHEMES)}")
     try:
         c0s = [float(c) for c in args.c0.split(",")]
     except ValueError:
         ap.error(f"argument --c0 has value {args.c0!r}; allowed: comma-separated numbers (m/s)")
     if any(c <= 0 for c in c0s):
         ap.error(f"argument --c0 has value {args.c0!r}; allowed: positive values (m/s)")
-    schemes = {"default": {}, "stock": {"hydrostatic_subtraction": False},
-               "surface": {"hydrostatic_level": "surface"},
-               "traction": {"hydrostatic_level": "traction"}}
     cases = []
     try:                    # every case's config checked before the first run starts
         for c0 in c0s:
