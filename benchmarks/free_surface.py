@@ -7,8 +7,10 @@ along the axis. In each bin the top of the fluid is the mean height of the parti
 one spacing of its highest one (frames at the run's output interval). Per run: the top at rest
 (the wave's first frame, averaged over the bins past the first, the caecum cap's), and the
 lowest and highest change of any such bin's top over the wave; the lumen's fluid's mean height
-at the wave's start, and how far the fluid stands off the lumen's side wall there, by height
-(`side_standoff`; its mean over the bands above the fluid's mean height and over those below:
+at the wave's start, how far its outermost particles stand inside the lumen's boundary by
+angle around the axis, beside the no-slip drag's reach (`wall_gap_by_angle`: beyond the reach
+the fluid next to the wall slips), and how far the fluid stands off the lumen's side wall, by
+height (`side_standoff`; its mean over the bands above the fluid's mean height and over those below:
 a weightless fluid, the fixed level's, is not pressed out to the side walls, and the same mass
 then stands taller; the lattice's layers put about 1-2 mm into any band's figure at 2.35 mm),
 and the pair forces' pressure p - p_h by layer from the top (`pair_pressure_by_layer`: zero
@@ -71,6 +73,27 @@ def side_standoff(position_m: np.ndarray, edges: np.ndarray, s: float, R: float,
     return np.array(centres), np.array(standoff)
 
 
+def wall_gap_by_angle(position_m: np.ndarray, edges: np.ndarray, R: float,
+                      sector_deg: float = 30.0) -> dict[int, float]:
+    """How far the fluid's outermost particles stand inside the lumen's boundary R, by angle
+    around the axis (0 at the bottom, positive towards +y): in sectors of `sector_deg` centred
+    on multiples of it from -90 to +90 degrees, per axial bin the boundary's radius less the
+    largest particle radius sqrt(y^2 + z^2) there, averaged over the bins holding particles in
+    the sector (m; NaN where none does). Beside the no-slip drag's reach, 3/4 of a spacing
+    inside R (wall particles at R + rc - s/2, reach rc + s/4), it says whether the fluid next
+    to the wall is within the drag (docs/engine.md 7, "The fluid's contact with the wall")."""
+    x, y, z = position_m.T
+    r = np.hypot(y, z)
+    angle = np.degrees(np.arctan2(y, -z))
+    out = {}
+    for centre in np.arange(-90.0, 90.0 + 1e-9, sector_deg):
+        in_sector = np.abs(angle - centre) < 0.5 * sector_deg
+        gaps = [R - r[q].max() for lo, hi in zip(edges[:-1], edges[1:])
+                if (q := in_sector & (x >= lo) & (x < hi)).any()]
+        out[int(round(centre))] = float(np.mean(gaps)) if gaps else float("nan")
+    return out
+
+
 def pair_pressure_by_layer(p, position_m: np.ndarray, rho: np.ndarray, edges: np.ndarray,
                            layers: int = 8) -> list[float]:
     """The pair forces' pressure p - p_h (Pa) of the fluid at rest, by layer of one spacing
@@ -130,6 +153,7 @@ def surface(run_dir: Path) -> dict:
     mean_z = float(first.position_m[lumen, 2].mean())
     band_z, gap = side_standoff(first.position_m[lumen], edges[1:], s, R, z_top)
     upper = band_z > mean_z
+    wall_gap = wall_gap_by_angle(first.position_m[lumen], edges[1:], R)
     return {"run": str(run_dir), "c0_m_s": p.numerics.c0_m_s,
             "hydrostatic_level": p.numerics.hydrostatic_level, "seed": p.run.seed,
             "top_at_rest_mm": round(z_top * 1e3, 2),
@@ -140,6 +164,9 @@ def surface(run_dir: Path) -> dict:
             "side_standoff_lower_mm": round(float(gap[~upper].mean()) * 1e3, 2),
             "side_standoff_by_height_mm": {f"{zc * 1e3:.1f}": round(float(g) * 1e3, 2)
                                            for zc, g in zip(band_z, gap)},
+            "wall_gap_by_angle_mm": {str(a): round(g * 1e3, 2) for a, g in wall_gap.items()},
+            "drag_reach_inside_boundary_mm": round(
+                (p.numerics.wall_friction_cutoff_m - p.numerics.wall_cutoff_m + 0.5 * s) * 1e3, 2),
             "pair_pressure_by_layer_pa": pair_pressure_by_layer(
                 p, first.position_m[lumen], first.density_kg_m3[lumen], edges[1:]),
             "max_density_deviation": meta.get("max_density_deviation")}

@@ -80,8 +80,9 @@ DEVIATIONS = [
      "errors), and its flow at c0 = 5 is where the default's goes as c0 grows (segment 6's "
      "backflow -2.91 cm/s; the default's -2.49 at 5 and -2.88 at 10); its free surface, held "
      "by nothing below the level, creeps further (the standing wave at 0.21x theory at "
-     "2.35 mm), so it is not yet the default (docs/engine.md section 7, \"A fluid uniform at "
-     "rest\")."),
+     "2.35 mm), and at the quick resolution its fluid stands 3.0-3.9 mm off the wall, at or "
+     "beyond the no-slip drag's 3.0 mm reach, so it is not the default (docs/engine.md "
+     "section 7, \"A fluid uniform at rest\" and \"The fluid's contact with the wall\")."),
     ("Free surface", "The hydrostatic subtraction's level is the fluid's initial free surface: "
      "a trough below it keeps the weight of the fluid that has left it, and gravity does not "
      "lift it back. A standing gravity wave at the paper's 2.35 mm creeps instead of "
