@@ -10,12 +10,12 @@ lowest and highest change of any such bin's top over the wave; the lumen's fluid
 at the wave's start, how far its outermost particles stand inside the lumen's boundary by
 angle around the axis, beside the no-slip drag's reach (`wall_gap_by_angle`: beyond the reach
 the fluid next to the wall slips), and how far the fluid stands off the lumen's side wall, by
-height (`side_standoff`; its mean over the bands above the fluid's mean height and over those below:
-a weightless fluid, the fixed level's, is not pressed out to the side walls, and the same mass
-then stands taller; the lattice's layers put about 1-2 mm into any band's figure at 2.35 mm),
-and the pair forces' pressure p - p_h by layer from the top (`pair_pressure_by_layer`: zero
-for a weightless fluid; about rho0 g x a spacing where the top layer keeps its weight; with
-`hydrostatic_level: traction` without the clip at the level).
+height (`side_standoff`; its mean over the bands above the fluid's mean height and over those
+below: a weightless fluid, the fixed level's, is not pressed out to the side walls, and the
+same mass then stands taller; the lattice's layers put about 1-2 mm into any band's figure
+at 2.35 mm), and the pair forces' pressure p - p_h by layer from the top
+(`pair_pressure_by_layer`: zero for a weightless fluid; about rho0 g x a spacing where the top
+layer keeps its weight; with `hydrostatic_level: traction` without the clip at the level).
 
     python benchmarks/free_surface.py RUN_DIR [RUN_DIR ...]
 
