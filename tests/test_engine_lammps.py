@@ -275,9 +275,9 @@ def test_the_settled_fluids_density_is_the_rest_state_it_is_told(tmp_path):
     compressible theory: 0.392 per m at c0 = 5 m/s, within 10 %; measured 0.955 x here,
     0.96-0.98 x at quick and paper resolution); with `uniform` it is rho0 at every depth
     (the slope within 5 % of the hydrostatic one, the bulk's mean within 0.05 % of rho0;
-    measured 0 and 0: every particle at rho0 to 6 digits). The bulk: fluid-like particles more than 2 spacings inside the
-    lumen's wall and below the top, between the caecum's cap and the flexure's weir; a
-    least-squares line of rho / rho0 - 1 against height."""
+    measured 0 and 0: every particle at rho0 to 6 digits). The bulk: fluid-like particles
+    more than 2 spacings inside the lumen's wall and below the top, between the caecum's cap
+    and the flexure's weir; a least-squares line of rho / rho0 - 1 against height."""
     common = ("--profile", "test", "--speed", "fast", "--fill", "0.8", "--duration", "0.25",
               "--ranks", "1")
     procs = {r: start_simulation(tmp_path / r, *common, "--set",
