@@ -98,6 +98,11 @@ numerics:
                                      # depth, its density carrying only the pressure beyond the
                                      # hydrostatic state (an option, not yet the default:
                                      # docs/engine.md 7, "A fluid uniform at rest")
+    # wall_fill_reach_over_spacing: 0 # (unset = 0, off) the walls fill the fluid's density
+                                     # kernel at its first layer and push back with its
+                                     # pressure term, their pairs' support rc + this x spacing
+                                     # (an option, not yet the default: docs/engine.md 7, "A
+                                     # wall that fills the kernel")
   paper:
     c0_m_s: 0.1
     density: summation               # sph/rhosum with h_density

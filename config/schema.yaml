@@ -62,6 +62,7 @@ definitions:
       hydrostatic_level: {enum: [fixed, surface, traction]}
       traction_softness_over_spacing: {type: number, exclusiveMinimum: 0, maximum: 10}
       rest_density: {enum: [hydrostatic, uniform]}
+      wall_fill_reach_over_spacing: {type: number, minimum: 0, maximum: 3}
       kernel: {enum: [lucy, wendland]}
 properties:
   geometry:

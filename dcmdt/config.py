@@ -309,6 +309,12 @@ class NumericsParams:
     # depth (its density carries the pressure beyond the hydrostatic state; docs/engine.md 7,
     # "A fluid uniform at rest")
     rest_density: str = "hydrostatic"
+    # the walls fill the fluid's summation kernel at its first layer: the fluid-wall pairs of the
+    # density and of the momentum take a support of the soft wall's cutoff + this many fluid
+    # spacings and the wall particles' mass the factor that fills the kernel there
+    # (`lammps_input.wall_fill`); the momentum's pair is the fluid's own pressure term, pushed
+    # back by the wall. 0: off (docs/engine.md 7, "A wall that fills the kernel")
+    wall_fill_reach_over_spacing: float = 0.0
 
     def fluid_particle_mass_kg(self, rho0_kg_m3: float) -> float:
         return rho0_kg_m3 * self.fluid_spacing_m ** 3 * self.fluid_mass_factor
@@ -550,7 +556,16 @@ def resolve(cfg: Mapping, for_run: bool = True) -> SimulationParams:
         hydrostatic_subtraction=bool(nset.get("hydrostatic_subtraction", False)),
         hydrostatic_level=nset.get("hydrostatic_level", "fixed"),
         traction_softness_over_spacing=nset.get("traction_softness_over_spacing", 3.0),
-        rest_density=nset.get("rest_density", "hydrostatic"))
+        rest_density=nset.get("rest_density", "hydrostatic"),
+        wall_fill_reach_over_spacing=nset.get("wall_fill_reach_over_spacing", 0.0))
+    if numerics.wall_fill_reach_over_spacing > 0 and (not numerics.hydrostatic_subtraction
+                                                      or numerics.density != "summation"):
+        raise ConfigError(
+            f"config key 'numerics.{run_cfg['numerics']}.wall_fill_reach_over_spacing' has value "
+            f"{numerics.wall_fill_reach_over_spacing!r} with hydrostatic_subtraction "
+            f"{str(numerics.hydrostatic_subtraction).lower()} and density "
+            f"{numerics.density!r}; allowed: 0, or a reach > 0 with hydrostatic_subtraction true "
+            "and density 'summation' (the plugin's summation density and momentum carry it)")
     if numerics.rest_density != "hydrostatic" and (not numerics.hydrostatic_subtraction
                                                    or numerics.hydrostatic_initial_density):
         raise ConfigError(

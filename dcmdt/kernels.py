@@ -53,6 +53,44 @@ def lattice_density(kernel: str, support_over_spacing: float) -> float:
     return float(normalisation_3d(shape) * shape(r).sum() / support_over_spacing ** 3)
 
 
+def wall_fill_scale(kernel: str, spacing: float, support: float, wall_support: float,
+                    standoff: float, wall_radius: float, per_ring: int, ring_spacing: float,
+                    wall_mass_over_fluid_mass: float, samples: int = 8) -> float:
+    """The factor on a wall particle's SPH mass that makes the walls fill the fluid's density
+    kernel at the fluid's first layer (docs/engine.md 7, "A wall that fills the kernel").
+
+    The fluid's first layer lies `standoff` (the soft wall's cutoff) inside a cylinder of wall
+    particles of radius `wall_radius` (`per_ring` per ring, rings `ring_spacing` apart), half a
+    spacing inside the fluid's boundary. Of its summation kernel (support `support`) the part
+    beyond the boundary holds no fluid: on the simple cubic lattice of `spacing`, the sites one
+    or more spacings outward. The walls' sum at support `wall_support`, averaged over the
+    particle's position relative to the wall lattice (`samples` x `samples` offsets), is set
+    equal to it; the factor returned multiplies the wall particle's mass (given as a multiple
+    of a fluid particle's) in that sum."""
+    shape = DENSITY_SHAPE[kernel]
+    c = normalisation_3d(shape)
+    n = int(np.ceil(support / spacing))
+    g = np.arange(-n, n + 1) * spacing
+    X, Y, Z = np.meshgrid(g, g, g, indexing="ij")
+    out = Z > 0.5 * spacing                      # the sites beyond the boundary (outward +z)
+    r = np.sqrt(X ** 2 + Y ** 2 + Z ** 2)[out] / support
+    missing = c * shape(r).sum() / support ** 3  # per unit fluid mass
+    # the wall cylinder around a particle at radius wall_radius - standoff, at angle 0
+    rp = wall_radius - standoff
+    nr = int(np.ceil(wall_support / ring_spacing)) + 1
+    th = 2 * np.pi * np.arange(per_ring) / per_ring
+    total = 0.0
+    for a in range(samples):
+        for b in range(samples):
+            xw = (np.arange(-nr, nr + 1)[:, None] + a / samples) * ring_spacing
+            tw = th[None, :] + 2 * np.pi / per_ring * b / samples
+            d2 = xw ** 2 + (wall_radius * np.cos(tw) - rp) ** 2 + (wall_radius * np.sin(tw)) ** 2
+            q = np.sqrt(d2) / wall_support
+            total += c * shape(q).sum() / wall_support ** 3
+    walls = total / samples ** 2 * wall_mass_over_fluid_mass
+    return float(missing / walls)
+
+
 def fourier_3d(shape, kh: np.ndarray, samples: int = 4001) -> np.ndarray:
     """3D Fourier transform of the radial function shape(r / H) at wavenumbers kh = k H, over its
     value at k = 0 (so 1 at kh -> 0): 4 pi int r^2 W sin(kr)/(kr) dr / 4 pi int r^2 W dr."""

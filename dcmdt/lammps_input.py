@@ -30,6 +30,7 @@ import numpy as np
 from . import geometry as geo
 from . import lammps_plugin
 from . import rheology
+from .kernels import wall_fill_scale
 from .config import SimulationParams
 from .motility import Schedule, lammps_variables
 
@@ -120,6 +121,24 @@ def wall_sph_mass(particles: geo.Particles, p: SimulationParams) -> float:
     return p.fluid.rho0_kg_m3 * area * p.numerics.wall_cutoff_m
 
 
+def wall_fill(p: SimulationParams, wall_radius_m: float,
+              wall_mass_kg: float) -> tuple[float, float] | None:
+    """The fluid-wall pairs' support and the wall mass's factor where the walls fill the fluid's
+    summation kernel at its first layer (numerics wall_fill_reach_over_spacing > 0), else None.
+    The support is the soft wall's cutoff + the reach in fluid spacings; the factor makes the
+    walls' share of a first-layer particle's density (a cylinder of wall particles of radius
+    `wall_radius_m`, the lumen's rings, each of SPH mass `wall_mass_kg`) what the fluid beyond
+    the boundary would give it (kernels.wall_fill_scale)."""
+    n, g = p.numerics, p.geometry
+    if n.wall_fill_reach_over_spacing <= 0:
+        return None
+    support = n.wall_cutoff_m + n.wall_fill_reach_over_spacing * n.fluid_spacing_m
+    ratio = wall_mass_kg / n.fluid_particle_mass_kg(p.fluid.rho0_kg_m3)
+    scale = wall_fill_scale(n.kernel, n.fluid_spacing_m, n.h_density_m, support, n.wall_cutoff_m,
+                            wall_radius_m, g.particles_per_ring, g.ring_spacing_m, ratio)
+    return support, scale
+
+
 def neighbor_line(n) -> str:
     """The neighbour lists' skin (`numerics.neighbor_skin_over_h` of the support). The lists are
     checked every step and rebuilt once a particle has moved half the skin, so the skin only
@@ -173,7 +192,8 @@ def surface_level(x_m: np.ndarray, height_m: np.ndarray, rho: np.ndarray, rho0: 
 
 def pair_section(p: SimulationParams, level_m: float | None = None,
                  surface_break_m: float | None = None, rest_step: int = 0,
-                 rest_file: str = TRACTION_REST_FILE) -> list[str]:
+                 rest_file: str = TRACTION_REST_FILE,
+                 fill: tuple[float, float] | None = None) -> list[str]:
     """pair_style and pair_coeff lines of the fluid model (shared with dcmdt.verification).
     With the level following the surface, `surface_break_m` is an axial position the level is
     never interpolated across (the DCM's flexure weir: the lumen's and the tank's surfaces).
@@ -250,6 +270,10 @@ def pair_section(p: SimulationParams, level_m: float | None = None,
     h_rho = n.h_m if continuity else n.h_density_m
     for a_, ta in enumerate(ftypes):
         for tb in ftypes[a_:] + wall_types:
+            if tb in wall_types and fill is not None:   # the walls fill the kernel (wall_fill)
+                out.append(f"pair_coeff {min(ta, tb)} {max(ta, tb)} {rhosum} "
+                           f"{fill[0]:.6e} {fill[1]:.6e}")
+                continue
             out.append(f"pair_coeff {min(ta, tb)} {max(ta, tb)} {rhosum} {h_rho:.6e}")
     for a_, ta in enumerate(ftypes):
         for b_ in range(a_, len(ftypes)):
@@ -260,6 +284,13 @@ def pair_section(p: SimulationParams, level_m: float | None = None,
                 visc = n.morris_viscosity_pa_s if n.viscosity == "morris" else n.monaghan_alpha
             out.append(f"pair_coeff {min(ta, tb)} {max(ta, tb)} {sph_style} {fluid.rho0_kg_m3} "
                        f"{n.c0_m_s} {visc:.6e} {n.h_m:.6e}")
+    if fill is not None:
+        # ... and push back with the fluid particle's own pressure term (a wall pair of
+        # dcmdt/sph: no viscosity, the wall's mass times the fill's factor, rho0 and c0 kept)
+        for ta in ftypes:
+            for t in wall_types:
+                out.append(f"pair_coeff {min(ta, t)} {max(ta, t)} {sph_style} "
+                           f"{fluid.rho0_kg_m3} {n.c0_m_s} 0.0 {fill[0]:.6e} {fill[1]:.6e}")
     for a_, ta in enumerate(ftypes):
         # the no-slip drag scales with the viscous coupling it continues into the wall: the
         # Morris coefficient of the class (Monaghan: the fluid's viscosity, as in the paper)
@@ -393,7 +424,9 @@ def input_script(p: SimulationParams, particles: geo.Particles, schedule: Schedu
           "special_bonds lj/coul 1.0 1.0 1.0"]
     L += pair_section(p, particles.fluid_level_z_m, p.geometry.weir_x_m,
                       rest_step=plan.settle_steps,
-                      rest_file=f"checkpoints/{TRACTION_REST_FILE}")
+                      rest_file=f"checkpoints/{TRACTION_REST_FILE}",
+                      fill=wall_fill(p, particles.membrane_radius_m,
+                                     wall_sph_mass(particles, p)))
     L += [neighbor_line(n),
           "neigh_modify every 1 delay 0 check yes exclude type 2 2 exclude type 2 3 "
           "exclude type 2 4 exclude type 3 3 exclude type 3 4 exclude type 4 4",

@@ -200,7 +200,8 @@ def pipe_flow(p: SimulationParams, wall_shear_rate_s: float = 5.0, length_rings:
              "read_data pipe.data", "comm_modify vel yes"]
     if classes:
         lines.append("fix rheo_strain all property/atom d_Dxx d_Dyy d_Dzz d_Dxy d_Dxz d_Dyz")
-    lines += lammps_plugin.load_lines() + lammps_input.pair_section(p, R if gravity else None)
+    lines += lammps_plugin.load_lines() + lammps_input.pair_section(
+        p, R if gravity else None, fill=lammps_input.wall_fill(p, Rp, wall_mass))
     lines += [lammps_input.neighbor_line(nm), "neigh_modify exclude type 4 4",
               f"group fluid type {fluid_types}", f"timestep {nm.dt_s:.10g}",
               "fix integrate fluid sph", "fix push fluid addforce v_fx 0.0 0.0",
@@ -332,6 +333,11 @@ def standing_wave(p: SimulationParams, wavelength_cells: int = 40, depth_cells: 
     kH > 2 is small; `damped_cosine_fit` reads omega and the decay from the run."""
     nm, fl = p.numerics, p.fluid
     s, rc, dt, grav = nm.fluid_spacing_m, nm.wall_cutoff_m, nm.dt_s, fl.gravity_m_s2
+    if nm.wall_fill_reach_over_spacing > 0:
+        raise ValueError(
+            f"numerics.{nm.name}.wall_fill_reach_over_spacing = "
+            f"{nm.wall_fill_reach_over_spacing:g}: the standing wave's flat floor has no fill "
+            "factor (lammps_input.wall_fill is the lumen's cylinder of rings); allowed here: 0")
     L, Ly, H = wavelength_cells * s, width_cells * s, depth_cells * s
     k = 2 * math.pi / L
     omega_th = math.sqrt(grav * k * math.tanh(k * H))

@@ -25,6 +25,8 @@ from .conftest import run_cli
      ["numerics.consistent.hydrostatic_level", "moving", "fixed", "surface"]),
     ({"numerics": {"consistent": {"rest_density": "compressed"}}},
      ["numerics.consistent.rest_density", "compressed", "hydrostatic", "uniform"]),
+    ({"numerics": {"consistent": {"wall_fill_reach_over_spacing": -1}}},
+     ["numerics.consistent.wall_fill_reach_over_spacing", "-1", ">= 0"]),
 ])
 def test_invalid_config_names_key_value_and_allowed(overrides, words):
     with pytest.raises(ConfigError) as err:
@@ -75,6 +77,21 @@ def test_a_uniform_rest_density_needs_the_subtraction_and_an_uncompressed_start(
         resolve(cfg)
     for w in ("numerics.consistent.rest_density", "'uniform'", "'hydrostatic'",
               "hydrostatic_subtraction true and hydrostatic_initial_density false"):
+        assert w in str(err.value), (w, str(err.value))
+
+
+@pytest.mark.parametrize("other", [{"hydrostatic_subtraction": False},
+                                   {"density": "continuity"}])
+def test_a_wall_that_fills_the_kernel_needs_the_plugins_summation_density(other):
+    """The walls' fill lives in the plugin's summation density and its momentum: without the
+    subtraction (the stock styles may run) or with the continuity density it stops at the
+    config, naming the key, its value and what is allowed."""
+    cfg = load_config("test", {"numerics": {"consistent": {"wall_fill_reach_over_spacing": 1.0,
+                                                           **other}}})
+    with pytest.raises(ConfigError) as err:
+        resolve(cfg)
+    for w in ("numerics.consistent.wall_fill_reach_over_spacing", "1.0", "allowed: 0",
+              "hydrostatic_subtraction true and density 'summation'"):
         assert w in str(err.value), (w, str(err.value))
 
 

@@ -302,3 +302,42 @@ def test_the_settled_fluids_density_is_the_rest_state_it_is_told(tmp_path):
     assert mean > 0.002
     slope, mean, theory = fits["uniform"]
     assert abs(slope) < 0.05 * theory and abs(mean) < 5e-4, fits
+
+
+def test_a_wall_that_fills_the_kernel_holds_the_uniform_fluid_at_its_boundary(tmp_path):
+    """`wall_fill_reach_over_spacing` (docs/engine.md 7, "A wall that fills the kernel"): the
+    walls fill the fluid's summation kernel at its first layer and push back with its pressure
+    term. The fluid uniform at rest (`rest_density: uniform`) then keeps its outer layer where
+    the wall's placement puts it, half a spacing inside the lumen's boundary R (docs/engine.md
+    3), and not a spacing further in, where the kernel's deficiency packs it without the fill.
+    Test profile, fill 0.8, the wave's first frame, the bottom (0°), ±30° and ±90° sectors
+    (`free_surface.wall_gap_by_angle`): with the fill within 0.1 spacing of s/2 (measured
+    2.27, 2.08, 1.97-2.06 mm for 2.0), without it at least 0.15 spacing further out at the
+    bottom (2.98 mm); the ±60° sectors, beside the fixed longitudinal rows at ±65°, stand 3.6
+    mm in with or without it and are left out. Both runs complete, none leaked or lost, every
+    particle within 2 % of rho0."""
+    from .test_free_surface_unit import free_surface   # benchmarks/free_surface.py, loaded
+    common = ("--profile", "test", "--speed", "fast", "--fill", "0.8", "--duration", "0.25",
+              "--ranks", "1", "--set", "numerics.consistent.rest_density=uniform")
+    procs = {w: start_simulation(tmp_path / str(w), *common, "--set",
+                                 f"numerics.consistent.wall_fill_reach_over_spacing={w}")
+             for w in (0, 1)}
+    assert all(proc.wait() == 0 for proc in procs.values())
+    gaps = {}
+    for w in procs:
+        out = tmp_path / str(w)
+        run = json.loads((out / "run.json").read_text())
+        assert (run["status"], run["leaked_particles"], run["lost_particles"]) == ("complete", 0, 0)
+        assert run["max_density_deviation"] <= 0.02
+        p = trajectory.run_params(out)
+        frame = next(trajectory.frames(out))
+        s, radius = p.numerics.fluid_spacing_m, p.geometry.lumen_radius_m
+        x = frame.position_m[:, 0]
+        lumen = ((frame.density_kg_m3 > 0.7 * p.fluid.rho0_kg_m3) & (x > 0.05)
+                 & (x < p.geometry.weir_x_m - 0.02))
+        gaps[w] = free_surface.wall_gap_by_angle(frame.position_m[lumen],
+                                                 np.arange(0.05, p.geometry.weir_x_m - 0.02,
+                                                           4 * s), radius)
+    for sector in (-90, -30, 0, 30, 90):
+        assert abs(gaps[1][sector] - 0.5 * s) <= 0.1 * s, gaps
+    assert gaps[0][0] >= gaps[1][0] + 0.15 * s, gaps

@@ -51,3 +51,31 @@ def test_lattice_density_tends_to_one_with_the_support():
         assert kernels.lattice_density(kernel, 6.0) == pytest.approx(1.0, abs=1e-3)
     assert kernels.lattice_density("lucy", 2.4) == pytest.approx(1.0064, abs=1e-4)
     assert kernels.lattice_density("wendland", 2.4) == pytest.approx(1.0175, abs=1e-4)
+
+
+def test_wall_fill_scale_matches_a_flat_wall_in_the_continuum():
+    """A wall that fills the kernel (docs/engine.md 7): the factor on a wall particle's mass that
+    makes the walls give a first-layer particle the density the fluid beyond the boundary would.
+    Checked on a nearly flat wall (a cylinder of radius 2000 spacings) of densely spaced wall
+    particles, where both of the function's sums have independent forms: the fluid beyond the
+    boundary (half a spacing away) is half of the lattice sum less its own layer, by the
+    lattice's mirror symmetry, and a wall of areal density 1/a^2 at distance d gives
+    (2 pi / a^2) C / H^3 int_d^H W(r/H) r dr. Tolerance 1 %: the continuum integral against
+    the wall lattice's discrete sum at a = s / 4, and the cylinder's curvature (< 0.1 %)."""
+    s, support, wall_support, standoff = 1.0, 2.0, 3.5, 2.5
+    a, radius = 0.25, 2000.0
+    per_ring = int(round(2 * np.pi * radius / a))
+    ring = 2 * np.pi * radius / per_ring          # the arc spacing, = a to 1e-6
+    ratio = 3.0                                    # wall mass over fluid mass
+    got = kernels.wall_fill_scale("lucy", s, support, wall_support, standoff, radius, per_ring,
+                                  ring, ratio, samples=2)
+    shape = kernels.quartic
+    c = kernels.normalisation_3d(shape)
+    g = np.arange(-2, 3) * s
+    X, Y, Z = np.meshgrid(g, g, g, indexing="ij")
+    w = c * shape(np.sqrt(X ** 2 + Y ** 2 + Z ** 2) / support) / support ** 3
+    missing = 0.5 * (w.sum() - w[:, :, 2].sum())
+    r = np.linspace(standoff, wall_support, 20001)
+    walls = (2 * np.pi / (a * ring)) * c / wall_support ** 3 * np.trapezoid(
+        shape(r / wall_support) * r, r) * ratio
+    assert abs(got - missing / walls) < 0.01 * (missing / walls)

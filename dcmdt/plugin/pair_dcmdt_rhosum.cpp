@@ -3,8 +3,11 @@
 
    pair_style dcmdt/rhosum NSTEP [KERNEL]     KERNEL: quartic (the default) | wendland
    pair_style dcmdt/rhosum 1 continuity
-   pair_coeff I J h
+   pair_coeff I J h [SCALE]
 
+   SCALE (1 when left out) multiplies the pair's masses in the sum: the walls' share of the
+   fluid's kernel where they fill it (numerics wall_fill_reach_over_spacing, docs/engine.md 7,
+   "A wall that fills the kernel").
    rho_i = m_i W(0, h_ii) + sum_j m_j W(r_ij, h_ij), every NSTEP steps, with
      quartic   W(r, h) = 2.1541870227 (1 - r^2/h^2)^4 / h^3 (the kernel and the arithmetic of
                sph/rhosum in 3d), or
@@ -60,7 +63,8 @@ class PairDcmdtRhosum : public dcmdt::PairBase {
   explicit PairDcmdtRhosum(LAMMPS *lmp) : PairBase(lmp)
   {
     comm_forward = 1; comm_reverse = 1;
-    pair_table(&cut); pair_table(&ih); pair_table(&ihsq); type_table(&self);
+    pair_table(&cut); pair_table(&ih); pair_table(&ihsq); pair_table(&mscale);
+    type_table(&self);
   }
   ~PairDcmdtRhosum() override { release(); }
   void compute(int eflag, int vflag) override
@@ -90,6 +94,7 @@ class PairDcmdtRhosum : public dcmdt::PairBase {
         const double *cutsq_i = cutsq[itype];
         const double *ih_i = ih[itype];
         const double *ihsq_i = ihsq[itype];
+        const double *mscale_i = mscale[itype];
         const int *jlist = list->firstneigh[i];
         const int jnum = list->numneigh[i];
         double rho_i = 0.0;
@@ -113,8 +118,8 @@ class PairDcmdtRhosum : public dcmdt::PairBase {
               wf = wf * wf;
               wf = 2.1541870227086614782e0 * wf * ihsq_i[jtype] * ih_i[jtype];
             }
-            rho_i += mass[jtype] * wf;
-            if (newton_pair || j < nlocal) rho[j] += mi * wf;
+            rho_i += mass[jtype] * mscale_i[jtype] * wf;
+            if (newton_pair || j < nlocal) rho[j] += mi * mscale_i[jtype] * wf;
           }
         }
         rho[i] += rho_i;
@@ -134,14 +139,19 @@ class PairDcmdtRhosum : public dcmdt::PairBase {
   }
   void coeff(int narg, char **arg) override
   {
-    if (narg != 3) error->all(FLERR, "pair_coeff I J h for dcmdt/rhosum");
+    // SCALE (optional, 1 when left out): the pair's masses count SCALE times in the sum
+    if (narg != 3 && narg != 4) error->all(FLERR, "pair_coeff I J h [SCALE] for dcmdt/rhosum");
     if (!allocated) allocate();
     int ilo, ihi, jlo, jhi;
     utils::bounds(FLERR, arg[0], 1, atom->ntypes, ilo, ihi, error);
     utils::bounds(FLERR, arg[1], 1, atom->ntypes, jlo, jhi, error);
     const double c = utils::numeric(FLERR, arg[2], false, lmp);
+    const double sc = narg == 4 ? utils::numeric(FLERR, arg[3], false, lmp) : 1.0;
+    if (sc < 0.0) error->all(FLERR, "pair_coeff for dcmdt/rhosum: SCALE must be >= 0");
     for (int i = ilo; i <= ihi; i++)
-      for (int j = (jlo > i ? jlo : i); j <= jhi; j++) { cut[i][j] = c; setflag[i][j] = 1; }
+      for (int j = (jlo > i ? jlo : i); j <= jhi; j++) {
+        cut[i][j] = c; mscale[i][j] = sc; setflag[i][j] = 1;
+      }
   }
   void init_style() override
   {
@@ -152,6 +162,7 @@ class PairDcmdtRhosum : public dcmdt::PairBase {
   {
     if (setflag[i][j] == 0) error->all(FLERR, "pair_coeff for dcmdt/rhosum not set");
     cut[j][i] = cut[i][j];
+    mscale[j][i] = mscale[i][j];
     const double h = cut[i][j];
     ih[i][j] = ih[j][i] = 1.0 / h;
     ihsq[i][j] = ihsq[j][i] = ih[i][j] * ih[i][j];
@@ -226,7 +237,7 @@ class PairDcmdtRhosum : public dcmdt::PairBase {
   int nstep = 1;
   int wendland = 0, continuity = 0, phase = 0;
   std::vector<double> rate;
-  double **cut = nullptr, **ih = nullptr, **ihsq = nullptr;
+  double **cut = nullptr, **ih = nullptr, **ihsq = nullptr, **mscale = nullptr;
   double *self = nullptr;
 };
 

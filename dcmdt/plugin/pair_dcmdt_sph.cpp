@@ -4,6 +4,15 @@
    pair_style dcmdt/sph KERNEL [hydro GX GY GZ C [surface ... [traction ...]] [uniform]] [nodrho]
    KERNEL: lucy | wendland
    pair_coeff I J rho0 c0 eta_Morris h
+   pair_coeff I J rho0 c0 0 h SCALE              (a fluid-wall pair of a wall filling the kernel)
+
+   With SCALE the pair is a fluid-wall pair of the walls that fill the fluid's summation kernel
+   (numerics wall_fill_reach_over_spacing, docs/engine.md 7, "A wall that fills the kernel"):
+   the wall's mass counts SCALE times, as in dcmdt/rhosum's pair of the same support, and a
+   wall has no pressure, so the pair's force is -m_i m_w SCALE (p_i/rho_i^2) grad W, the
+   fluid's own pressure term, which the density's wall share gives a fluid particle as its
+   one-sided neighbours do, pushed back by the wall; its reaction loads the wall. No viscous
+   part (the no-slip is the drag's), and the line leaves rho0 and c0 of I and J as they are.
 
    Tait pressure p = B ((rho/rho0)^7 - 1), B = c0^2 rho0 / 7; pressure force
    -m_i m_j (p_i/rho_i^2 + p_j/rho_j^2) grad W; Morris viscosity 2 eta m_i m_j / (rho_i rho_j)
@@ -94,7 +103,7 @@ class PairDcmdtSph : public dcmdt::PairBase {
   {
     if ((atom->esph_flag != 1) || (atom->rho_flag != 1) || (atom->vest_flag != 1))
       error->all(FLERR, "pair dcmdt/sph needs atom_style sph's energy, density and vest");
-    pair_table(&cut); pair_table(&viscosity); type_table(&rho0); type_table(&B);
+    pair_table(&cut); pair_table(&viscosity); pair_table(&mscale); type_table(&rho0); type_table(&B);
   }
   ~PairDcmdtSph() override { release(); }
   void compute(int eflag, int vflag) override
@@ -167,6 +176,7 @@ class PairDcmdtSph : public dcmdt::PairBase {
       const double *cutsq_i = cutsq[itype];
       const double *cut_i = cut[itype];
       const double *visc_i = viscosity[itype];
+      const double *mscale_i = mscale[itype];
       for (int jj = 0; jj < jnum; jj++) {
         const int j = jlist[jj] & NEIGHMASK;
         const In &aj = in[j];
@@ -176,7 +186,7 @@ class PairDcmdtSph : public dcmdt::PairBase {
         const double rsq = delx * delx + dely * dely + delz * delz;
         const int jtype = type[j];
         if (rsq < cutsq_i[jtype]) {
-          const double jmass = mass[jtype];
+          const double jmass = mass[jtype] * mscale_i[jtype];
           const double h = cut_i[jtype];
           const double ih = 1.0 / h;
           const double ihsq = ih * ih;
@@ -192,8 +202,11 @@ class PairDcmdtSph : public dcmdt::PairBase {
           const double vely = vytmp - aj.vy;
           const double velz = vztmp - aj.vz;
           const double delVdotDelR = delx * velx + dely * vely + delz * velz;
-          double fvisc = 2 * visc_i[jtype] / (rhoi * aj.rho);
-          fvisc *= imass * jmass * wfd;
+          double fvisc = 0.0;               // none on a wall pair (a wall's rho may be 0)
+          if (visc_i[jtype] != 0.0) {
+            fvisc = 2 * visc_i[jtype] / (rhoi * aj.rho);
+            fvisc *= imass * jmass * wfd;
+          }
           const double fpair = -imass * jmass * (fi + fj) * wfd;
           const double deltaE =
               -0.5 * (fpair * delVdotDelR + fvisc * (velx * velx + vely * vely + velz * velz));
@@ -272,7 +285,8 @@ class PairDcmdtSph : public dcmdt::PairBase {
   }
   void coeff(int narg, char **arg) override
   {
-    if (narg != 6) error->all(FLERR, "pair_coeff I J rho0 c0 viscosity h for dcmdt/sph");
+    if (narg != 6 && narg != 7)
+      error->all(FLERR, "pair_coeff I J rho0 c0 viscosity h [SCALE] for dcmdt/sph");
     if (!allocated) allocate();
     int ilo, ihi, jlo, jhi;
     utils::bounds(FLERR, arg[0], 1, atom->ntypes, ilo, ihi, error);
@@ -281,11 +295,17 @@ class PairDcmdtSph : public dcmdt::PairBase {
     const double c0 = utils::numeric(FLERR, arg[3], false, lmp);
     const double visc = utils::numeric(FLERR, arg[4], false, lmp);
     const double h = utils::numeric(FLERR, arg[5], false, lmp);
+    const int wall_pair = narg == 7;      // a fluid-wall pair: the types' rho0, c0 kept
+    const double sc = wall_pair ? utils::numeric(FLERR, arg[6], false, lmp) : 1.0;
+    if (wall_pair && (sc < 0.0 || visc != 0.0))
+      error->all(FLERR, "pair_coeff for dcmdt/sph: a wall pair takes viscosity 0, SCALE >= 0");
     for (int i = ilo; i <= ihi; i++) {
-      rho0[i] = rho0_one;
-      B[i] = c0 * c0 * rho0_one / 7.0;
+      if (!wall_pair) {
+        rho0[i] = rho0_one;
+        B[i] = c0 * c0 * rho0_one / 7.0;
+      }
       for (int j = (jlo > i ? jlo : i); j <= jhi; j++) {
-        viscosity[i][j] = visc; cut[i][j] = h; setflag[i][j] = 1;
+        viscosity[i][j] = visc; cut[i][j] = h; mscale[i][j] = sc; setflag[i][j] = 1;
       }
     }
   }
@@ -299,6 +319,7 @@ class PairDcmdtSph : public dcmdt::PairBase {
     if (setflag[i][j] == 0) error->all(FLERR, "pair_coeff for dcmdt/sph not set");
     cut[j][i] = cut[i][j];
     viscosity[j][i] = viscosity[i][j];
+    mscale[j][i] = mscale[i][j];
     return cut[i][j];
   }
  private:
@@ -536,7 +557,7 @@ class PairDcmdtSph : public dcmdt::PairBase {
   double trac_soft = 0.0, trac_cell = 0.0, trac_lift = 0.0;
   std::string trac_file;
   std::vector<double> potZ, potS, potEta, potL, potK;
-  double **cut = nullptr, **viscosity = nullptr;
+  double **cut = nullptr, **viscosity = nullptr, **mscale = nullptr;
   double *rho0 = nullptr, *B = nullptr;
   std::vector<In> in;
   std::vector<Out> out;
