@@ -103,7 +103,8 @@ class PairDcmdtSph : public dcmdt::PairBase {
   {
     if ((atom->esph_flag != 1) || (atom->rho_flag != 1) || (atom->vest_flag != 1))
       error->all(FLERR, "pair dcmdt/sph needs atom_style sph's energy, density and vest");
-    pair_table(&cut); pair_table(&viscosity); pair_table(&mscale); type_table(&rho0); type_table(&B);
+    pair_table(&cut); pair_table(&viscosity); pair_table(&mscale);
+    type_table(&rho0); type_table(&B);
   }
   ~PairDcmdtSph() override { release(); }
   void compute(int eflag, int vflag) override
