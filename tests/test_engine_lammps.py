@@ -311,11 +311,11 @@ def test_a_wall_that_fills_the_kernel_holds_the_uniform_fluid_at_its_boundary(tm
     the wall's placement puts it, half a spacing inside the lumen's boundary R (docs/engine.md
     3), and not a spacing further in, where the kernel's deficiency packs it without the fill.
     Test profile, fill 0.8, the wave's first frame, the bottom (0°), ±30° and ±90° sectors
-    (`free_surface.wall_gap_by_angle`): with the fill within 0.1 spacing of s/2 (measured
-    2.27, 2.08, 1.97-2.06 mm for 2.0), without it at least 0.15 spacing further out at the
-    bottom (2.98 mm); the ±60° sectors, beside the fixed longitudinal rows at ±65°, stand 3.6
-    mm in with or without it and are left out. Both runs complete, none leaked or lost, every
-    particle within 2 % of rho0."""
+    (`benchmarks/free_surface.py`'s `wall_gap_by_angle_mm`): with the fill within 0.1 spacing
+    of s/2 (measured 2.33, 2.05-2.07, 2.04-2.09 mm for 2.0), without it at least 0.15 spacing
+    further out at the bottom (2.98 mm); the ±60° sectors, beside the fixed longitudinal rows
+    at ±65°, stand 3.5-3.7 mm in with or without it and are left out. Both runs complete, none
+    leaked or lost, every particle within 2 % of rho0."""
     from .test_free_surface_unit import free_surface   # benchmarks/free_surface.py, loaded
     common = ("--profile", "test", "--speed", "fast", "--fill", "0.8", "--duration", "0.25",
               "--ranks", "1", "--set", "numerics.consistent.rest_density=uniform")
@@ -329,15 +329,8 @@ def test_a_wall_that_fills_the_kernel_holds_the_uniform_fluid_at_its_boundary(tm
         run = json.loads((out / "run.json").read_text())
         assert (run["status"], run["leaked_particles"], run["lost_particles"]) == ("complete", 0, 0)
         assert run["max_density_deviation"] <= 0.02
-        p = trajectory.run_params(out)
-        frame = next(trajectory.frames(out))
-        s, radius = p.numerics.fluid_spacing_m, p.geometry.lumen_radius_m
-        x = frame.position_m[:, 0]
-        lumen = ((frame.density_kg_m3 > 0.7 * p.fluid.rho0_kg_m3) & (x > 0.05)
-                 & (x < p.geometry.weir_x_m - 0.02))
-        gaps[w] = free_surface.wall_gap_by_angle(frame.position_m[lumen],
-                                                 np.arange(0.05, p.geometry.weir_x_m - 0.02,
-                                                           4 * s), radius)
-    for sector in (-90, -30, 0, 30, 90):
-        assert abs(gaps[1][sector] - 0.5 * s) <= 0.1 * s, gaps
-    assert gaps[0][0] >= gaps[1][0] + 0.15 * s, gaps
+        gaps[w] = free_surface.surface(out)["wall_gap_by_angle_mm"]
+    s_mm = trajectory.run_params(tmp_path / "1").numerics.fluid_spacing_m * 1e3
+    for sector in ("-90", "-30", "0", "30", "90"):
+        assert abs(gaps[1][sector] - 0.5 * s_mm) <= 0.1 * s_mm, gaps
+    assert gaps[0]["0"] >= gaps[1]["0"] + 0.15 * s_mm, gaps
