@@ -25,7 +25,10 @@ Method (docs/discovery.md):
    the minimum of the parabola of chi^2 through theta = 0 (the mean over the no-effect runs),
    the probe and that run. A point the density bound stops takes every point, theta = 0
    included, to STIFFEN_C0 x the speed of sound.
-6. Verification on the held-out dynamics (odd-numbered): TSS and chi^2 before and after.
+6. Verification on the held-out dynamics (odd-numbered): TSS and chi^2 before and after, the
+   twin before and after each the mean of its runs at the `signature_seeds` pair seeds
+   (common random numbers): a calibration made at one seed has its best point run at the
+   others.
 """
 from __future__ import annotations
 
@@ -940,13 +943,24 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                   if effect != "none" else None)
     seeds_k = (pairs if effect != "none" and not cands[effect].scanner and calibrate
                and pairs > 1 and effect_snr < dc["signature_snr_refine"] else 1)
-    before_twin = {st.name: _mean_observed(st.pair_bases[:seeds_k]) for st in states}
+    # The verification's seeds: a calibrated effect's twin, before and after, is the mean of
+    # the runs at every pair seed (common random numbers), whatever seeds its calibration
+    # took: the held-out TSS of one chaotic run is a draw, not the model's (measured at the
+    # quick profile: occlusion x 1.15's one run at the calibrated +0.129 scored 0.037, its
+    # runs at +0.143 and +0.15 0.011 and 0.009, the no-effect runs 0.025-0.042;
+    # docs/discovery.md). It costs the calibrated point's runs at the other seeds.
+    seeds_v = (pairs if effect != "none" and not cands[effect].scanner and calibrate
+               else seeds_k)
+    before_twin = {st.name: _mean_observed(st.pair_bases[:seeds_v]) for st in states}
     sigma_k = {st.name: st.sigma_of_mean(seeds_k) for st in states}
+    sigma_v = {st.name: st.sigma_of_mean(seeds_v) for st in states}
     stiff: dict = {}                   # numerics override of the calibration's runs (STIFFEN_C0)
 
-    def runs_at(c: Candidate, th: float, numerics: dict) -> dict:
-        """The twin with candidate c at th (condition -> runs, one per calibration seed, at the
-        pair seeds) at the numerics override; raises SimulationUnstable. th is taken to the
+    def runs_at(c: Candidate, th: float, numerics: dict, first: int = 0,
+                last: int | None = None) -> dict:
+        """The twin with candidate c at th (condition -> runs, one per seed, at the pair seeds
+        first..last-1, by default the calibration's) at the numerics override; raises
+        SimulationUnstable. th is taken to the
         5 decimals of the runs' names and of the verdict, so that one name is one config (a
         stated model at a verdict's rounded theta reuses the calibration's runs; before,
         the runs had theta to 6 significant digits and such a model met a run of another
@@ -956,7 +970,8 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                                                  else "")
         for st in states:
             named = {n: (c.effects(th, st.sim.eta_newtonian, gamma_ref, st.sim.segments), seed)
-                     for n, seed in _at_pair_seeds(tag, st.pair_seeds, 0, seeds_k).items()}
+                     for n, seed in _at_pair_seeds(tag, st.pair_seeds, first,
+                                                   seeds_k if last is None else last).items()}
             dirs = st.sim.run(named, numerics)
             obs[st.name] = [observe_twin(dirs[n], st.protocol) for n in named]
         return obs
@@ -1079,8 +1094,28 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                     best = min([best] + extra, key=lambda b: b[0])
                 calibration.append({"points": [(round(a, 5), round(b, 3)) for a, b in pts]})
             _, theta, obs = best
+            if seeds_v > seeds_k:
+                # the verification's other seeds: the best point's runs (the signature's
+                # where it is the probe at the default numerics) and, at stiffened numerics,
+                # the no-effect runs the "before" twin is made of
+                try:
+                    more = (probe_runs({effect: probe}, seeds_k, seeds_v)[effect]
+                            if theta == probe and not stiff
+                            else runs_at(c, theta, stiff, seeds_k, seeds_v))
+                    obs = {k: v + more[k] for k, v in obs.items()}
+                    if stiff:
+                        more0 = runs_at(c, 0.0, stiff, seeds_k, seeds_v)
+                        before_twin = {k: _mean_observed(obs0[k] + more0[k]) for k in obs0}
+                except SimulationUnstable as exc:
+                    log(f"dcmdt discover: the verification at {seeds_v} seeds stopped ({exc}); "
+                        f"it is made at the calibration's {seeds_k}")
+                    seeds_v, sigma_v = seeds_k, sigma_k
+                    before_twin = ({k: _mean_observed(v) for k, v in obs0.items()} if stiff else
+                                   {st.name: _mean_observed(st.pair_bases[:seeds_k])
+                                    for st in states})
+                    obs = {k: v[:seeds_k] for k, v in obs.items()}
             after_twin = {k: _mean_observed(v) for k, v in obs.items()}
-    further = (_further_effect(effect, signatures, after_twin, sigma_k, states, cal,
+    further = (_further_effect(effect, signatures, after_twin, sigma_v, states, cal,
                                select_args=(bounds, dc["bic_threshold"], dc["confound_chi2"],
                                             snr, dc["signature_snr_min"], deattenuate))
                if effect != "none" and calibrate and not cands[effect].scanner
@@ -1097,12 +1132,12 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         v_key = "mean_velocity_cm_s"
         for i, seg in enumerate(sorted(st.ds.slices)):
             key = f"{st.name}/seg{seg}"
-            b, chi_b, n_b = _held_out_misfit(st.meas, before_twin[st.name], sigma_k[st.name], i, h)
-            a, chi_a, _ = _held_out_misfit(st.meas, after_twin[st.name], sigma_k[st.name], i, h)
+            b, chi_b, n_b = _held_out_misfit(st.meas, before_twin[st.name], sigma_v[st.name], i, h)
+            a, chi_a, _ = _held_out_misfit(st.meas, after_twin[st.name], sigma_v[st.name], i, h)
             # the TSS a perfect model would score: the truth is one chaotic run, the twin the
-            # mean of seeds_k runs: they differ by (1 + 1/seeds_k) x the run-to-run variance
+            # mean of seeds_v runs: they differ by (1 + 1/seeds_v) x the run-to-run variance
             # (baseline and replicates), plus the scanner's noise on the ROI mean
-            f = float(np.nansum((1.0 + 1.0 / seeds_k) * st.run_var[v_key][i, h])
+            f = float(np.nansum((1.0 + 1.0 / seeds_v) * st.run_var[v_key][i, h])
                       + np.nansum(st.base.scanner_var[v_key][i, h]))
             tss_floor[key] = round(f, 6)
             tss_before[key], tss_after[key] = round(b, 6), round(a, 6)
@@ -1113,10 +1148,11 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                                 "n_held_out": n_b})
     # the calibrated point's own runs, whichever name they were made under (the signature
     # run's where the best point is the probe): a stated model there is the calibrated twin
-    calibrated = ((effect, theta, after_twin, seeds_k * len(states))
+    calibrated = ((effect, theta, after_twin, seeds_v * len(states))
                   if effect != "none" and calibrate and not cands[effect].scanner else None)
-    stated = (_stated_model(stated_candidate, stated_theta, runs_at, stiff, states, held,
-                            sigma_k, gamma_ref, calibrated) if stated_candidate else None)
+    stated = (_stated_model(stated_candidate, stated_theta,
+                            lambda c_, th_, n_: runs_at(c_, th_, n_, 0, seeds_v), stiff, states,
+                            held, sigma_v, gamma_ref, calibrated) if stated_candidate else None)
     dis = []
     from .motility import schedule_for
     for st in states:
@@ -1146,7 +1182,7 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         "further_effect": further, "stated_model": stated,
         "calibrated": effect != "none" and (cands[effect].scanner or calibrate),
         "effect_signal_to_noise": round(effect_snr, 3) if effect_snr is not None else None,
-        "calibration_seeds": seeds_k,
+        "calibration_seeds": seeds_k, "verification_seeds": seeds_v,
         "tss_before": tss_before, "tss_after": tss_after,
         "tss_before_total": round(sum(tss_before.values()), 6),
         "tss_after_total": round(sum(tss_after.values()), 6),
@@ -1223,7 +1259,8 @@ def _stated_model(c: Candidate, theta: float, runs_at, numerics: dict, states: l
                   sigma_k: dict, gamma_ref: float, calibrated: tuple | None = None) -> dict:
     """A model stated by the caller -- one candidate at a given theta, e.g. a synthetic data
     set's truth in `benchmarks/discovery.py --stated-truth` -- scored on the held-out dynamics
-    like the calibrated twin: at the calibration's seeds and numerics, so that what it leaves
+    like the calibrated twin: at the verification's seeds and the calibration's numerics
+    (runs_at(c, theta, numerics) gives its runs at those seeds), so that what it leaves
     is what a perfect calibration of that effect would leave of the TSS (the data's own chaos
     and noise), measured rather than estimated as the noise floor is. The scanner offset
     shifts the baseline's velocities, as its calibration does. `calibrated` = (effect, theta,
