@@ -165,13 +165,14 @@ def table(items: list[tuple[str, dict, dict]]) -> dict:
                      # the selection again against the calibrated twin (None: not made)
                      "further_effect": (v.get("further_effect") or {}).get("effect"),
                      "calibration_seeds": v.get("calibration_seeds"),
+                     "verification_seeds": v.get("verification_seeds"),
                      "tss_before": before, "tss_after": after,
                      "tss_reduction": round(1 - after / before, 4) if before > 0 else None,
                      "tss_noise_floor": v["tss_noise_floor_total"],
                      "tss_excess_reduction": _excess_reduction(before, after,
                                                                v["tss_noise_floor_total"]),
                      # a stated model's (score(stated_truth=True): the truth's) TSS and
-                     # reduction, at the calibration's seeds: what a perfect calibration leaves
+                     # reduction, at the verification's seeds: what a perfect calibration leaves
                      "stated_model": (v.get("stated_model") or {}).get("parameters"),
                      "tss_stated_model": (v.get("stated_model") or {}).get("tss_total"),
                      "tss_reduction_stated_model": (
@@ -226,14 +227,16 @@ def write_table_page(path: Path, result: dict, title: str, note: str = "",
     conf = "".join(f"<tr><th>{html.escape(t)}</th>"
                    + "".join(f"<td>{result['confusion'][t][n]}</td>" for n in labels) + "</tr>"
                    for t in labels)
-    keys = ("true_effect", "true_theta", "named", "theta", "calibration_seeds", "tss_before",
+    keys = ("true_effect", "true_theta", "named", "theta", "calibration_seeds",
+            "verification_seeds", "tss_before",
             "tss_after", "tss_reduction", "tss_noise_floor", "tss_excess_reduction",
             "tss_stated_model", "tss_reduction_stated_model",
             "chi2_before_held_out", "chi2_after_held_out", "further_effect", "simulator_runs",
             "wall_seconds")
-    heads = ("case", "true", "true θ", "named", "θ", "seeds per point", "TSS before",
+    heads = ("case", "true", "true θ", "named", "θ", "seeds per calibration point",
+             "seeds of the twin before and after", "TSS before",
              "TSS after", "reduction", "TSS noise floor", "excess over the floor closed",
-             "TSS of the truth at the calibration's seeds", "its reduction",
+             "TSS of the truth at the verification's seeds", "its reduction",
              "χ² held out before", "χ² after", "further effect after the calibration", "runs",
              "wall s", "calibration met")
     link = lambda name: (f"<a href='{html.escape(links[name])}'>{html.escape(name)}</a>"

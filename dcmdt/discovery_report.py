@@ -214,9 +214,12 @@ def write_page(path: Path, verdict: dict, states, after: dict, before: dict) -> 
         "<h2>4. The gap before and after (held-out dynamics: odd-numbered)</h2>",
         (f"<p>Calibrated on the mean of {verdict['calibration_seeds']} runs per point (the "
          "effect's signal in the data, χ² decrease per observation "
-         f"{verdict['effect_signal_to_noise']:.3g}, is weak against the twin's own chaos): "
-         "“before” and “after” below are such means, at the same seeds.</p>")
+         f"{verdict['effect_signal_to_noise']:.3g}, is weak against the twin's own chaos).</p>")
         if verdict.get("calibration_seeds", 1) > 1 else "",
+        (f"<p>“Before” and “after” below are each the mean of {verdict['verification_seeds']} "
+         "runs at the same seeds (common random numbers): the held-out TSS of one chaotic run "
+         "is a draw of the twin's chaos, not the model's.</p>")
+        if verdict.get("verification_seeds", 1) > 1 else "",
         _table(seg), _curves_figure(states, after, before),
         "<h2>5. Anything further?</h2>" if verdict.get("further_effect") else "",
         _further_note(verdict.get("further_effect"), verdict["effect"]),

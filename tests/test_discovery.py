@@ -99,6 +99,9 @@ def test_calibration_meets_its_tolerance_and_closes_the_gap(scored, case):
     # one effect in the data: the calibrated twin's residual names nothing further (the
     # whole library at test: none in all eight calibrated cases, docs/discovery.md)
     assert scored[case]["further_effect"] == "none", scored[case]
+    # the twin before and after is the mean of runs at every pair seed (config
+    # discovery.signature_seeds: 2), whatever the calibration's own seeds were
+    assert scored[case]["verification_seeds"] == 2, scored[case]
 
 
 def test_twin_observations_are_cached_exactly(scored, discovery_dir, tmp_path):
@@ -140,9 +143,9 @@ def test_the_verdict_records_its_library(scored, discovery_dir):
 def test_a_stated_model_at_the_calibrated_theta_scores_as_the_calibrated_twin(
         scored, discovery_dir, tmp_path):
     """`discover(reference=...)` (benchmarks/discovery.py --stated-truth) scores a stated model
-    at the calibration's seeds and numerics: stated at the calibrated theta, it is the
-    calibrated twin, run for run, so it reuses the calibration's runs (no new run) and scores
-    its held-out TSS and chi2 exactly; the verdict is otherwise the same."""
+    at the verification's seeds and the calibration's numerics: stated at the calibrated theta,
+    it is the calibrated twin, run for run, so it reuses the verification's runs (no new run)
+    and scores its held-out TSS and chi2 exactly; the verdict is otherwise the same."""
     from dcmdt import discovery
     case = next(c for c in CASES if c.name == CALIBRATED[0])
     first = scored[case.name]
@@ -151,7 +154,7 @@ def test_a_stated_model_at_the_calibrated_theta_scores_as_the_calibrated_twin(
                                reference={first["named"]: first["theta"]})
     stated = again["stated_model"]
     assert again["simulator_runs"]["run_this_call"] == 0, again["simulator_runs"]
-    assert stated["effect"] == first["named"] and stated["runs"] == again["calibration_seeds"]
+    assert stated["effect"] == first["named"] and stated["runs"] == again["verification_seeds"]
     assert stated["tss_total"] == pytest.approx(again["tss_after_total"], abs=2e-6), stated
     assert stated["chi2_held_out"] == pytest.approx(again["chi2_after_held_out"], abs=0.01)
     assert (again["effect"], again["parameters"]["theta"]) == (first["named"], first["theta"])
