@@ -410,6 +410,14 @@ def _residual_vector(states: list, mask_of, twin_of, sigma_of) -> np.ndarray:
                 for k in OBSERVABLES}, mask_of(st)) for st in states])
 
 
+def _chi2_on(states: list, mask_of, twin: dict, sigma: dict) -> float:
+    """chi2 of every condition's twin (condition -> Observed) on the dynamics mask_of selects,
+    standardised by sigma (condition -> observable -> array)."""
+    rr = np.nan_to_num(_residual_vector(states, mask_of, lambda st: twin[st.name].values,
+                                        lambda st: sigma[st.name]))
+    return float(rr @ rr)
+
+
 def _split(n_dyn: int) -> tuple[np.ndarray, np.ndarray]:
     idx = np.arange(n_dyn)
     return idx % 2 == 0, idx % 2 == 1            # calibration, held-out
@@ -1007,9 +1015,8 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
             def chi2_of(obs: dict) -> float:
                 """chi2 of the mean of a point's runs (condition -> runs, one per seed) on the
                 calibration dynamics."""
-                rr = np.nan_to_num(vectors(cal, lambda st: _mean_of(obs[st.name]),
-                                           lambda st: sigma_k[st.name]))
-                return float(rr @ rr)
+                return _chi2_on(states, cal, {k: _mean_observed(v) for k, v in obs.items()},
+                                sigma_k)
             # the signature run is the calibration's first point: the mirrored one where the
             # selection re-scored the effect on the data's side (a -0.25 occlusion truth was
             # estimated at -0.12 from the +0.25 probe, at -0.28 from the mirrored one)
@@ -1152,7 +1159,8 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
                   if effect != "none" and calibrate and not cands[effect].scanner else None)
     stated = (_stated_model(stated_candidate, stated_theta,
                             lambda c_, th_, n_: runs_at(c_, th_, n_, 0, seeds_v), stiff, states,
-                            held, sigma_v, gamma_ref, calibrated) if stated_candidate else None)
+                            cal, held, sigma_v, gamma_ref, calibrated)
+              if stated_candidate else None)
     dis = []
     from .motility import schedule_for
     for st in states:
@@ -1190,6 +1198,9 @@ def discover(data: Path, profile: str, out: Path, jobs: int | None = None,
         "tss_noise_floor_total": round(sum(tss_floor.values()), 6),
         "chi2_before_held_out": round(sum(s["chi2_before"] for s in per_segment), 3),
         "chi2_after_held_out": round(sum(s["chi2_after"] for s in per_segment), 3),
+        # the twin after on the calibration dynamics, at the verification's seeds (with one
+        # calibration seed, not the calibration's own figure for its best point)
+        "chi2_after_calibration_dynamics": round(_chi2_on(states, cal, after_twin, sigma_v), 3),
         "n_held_out": sum(s["n_held_out"] for s in per_segment),
         "per_segment": per_segment, "disagreement": dis,
         "conditions": [st.name for st in states],
@@ -1255,8 +1266,9 @@ def _held_out_misfit(meas: Observed, twin: Observed, sigma: dict, i: int,
     return tss, float(np.nansum(z ** 2)), int(np.isfinite(z).sum())
 
 
-def _stated_model(c: Candidate, theta: float, runs_at, numerics: dict, states: list, held,
-                  sigma_k: dict, gamma_ref: float, calibrated: tuple | None = None) -> dict:
+def _stated_model(c: Candidate, theta: float, runs_at, numerics: dict, states: list, cal,
+                  held, sigma_k: dict, gamma_ref: float,
+                  calibrated: tuple | None = None) -> dict:
     """A model stated by the caller -- one candidate at a given theta, e.g. a synthetic data
     set's truth in `benchmarks/discovery.py --stated-truth` -- scored on the held-out dynamics
     like the calibrated twin: at the verification's seeds and the calibration's numerics
@@ -1267,7 +1279,10 @@ def _stated_model(c: Candidate, theta: float, runs_at, numerics: dict, states: l
     its twin by condition, its runs): a stated model at that point (theta to the 5 decimals of
     the runs' names) is scored from those runs, so that it costs no run whichever name they
     were made under -- the probe's where the calibration's best point is the signature run
-    (runs_at would name them calibrate_..., and run that configuration again)."""
+    (runs_at would name them calibrate_..., and run that configuration again). Its chi2 on
+    the calibration dynamics too, at the same seeds: beside the calibrated twin's
+    (`chi2_after_calibration_dynamics` in the verdict) it tells whether the calibration's data
+    prefer the calibrated point to the stated one, or the calibration missed their minimum."""
     if (calibrated is not None and c.name == calibrated[0]
             and round(float(theta), 5) == round(float(calibrated[1]), 5)):
         twin, runs = calibrated[2], calibrated[3]
@@ -1283,7 +1298,9 @@ def _stated_model(c: Candidate, theta: float, runs_at, numerics: dict, states: l
     return {"effect": c.name, "theta": round(theta, 5),
             "parameters": c.parameters(theta, states[0].sim.eta_newtonian, gamma_ref),
             "tss_total": round(sum(f[0] for f in fits), 6),
-            "chi2_held_out": round(sum(f[1] for f in fits), 3), "runs": runs}
+            "chi2_held_out": round(sum(f[1] for f in fits), 3),
+            "chi2_calibration_dynamics": round(_chi2_on(states, cal, twin, sigma_k), 3),
+            "runs": runs}
 
 
 def _offset(obs: Observed, c: float) -> Observed:

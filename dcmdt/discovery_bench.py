@@ -181,6 +181,12 @@ def table(items: list[tuple[str, dict, dict]]) -> dict:
                      "chi2_before_held_out": v.get("chi2_before_held_out"),
                      "chi2_after_held_out": v.get("chi2_after_held_out"),
                      "n_held_out": v.get("n_held_out"),
+                     # on the calibration dynamics, at the verification's seeds: the
+                     # calibrated twin's and the stated model's (does the calibration's data
+                     # prefer the calibrated point to the truth?)
+                     "chi2_after_calibration_dynamics": v.get("chi2_after_calibration_dynamics"),
+                     "chi2_calibration_dynamics_stated_model": (
+                         (v.get("stated_model") or {}).get("chi2_calibration_dynamics")),
                      # the one-effect model's own: what a right model of one effect leaves
                      "dispersion": v.get("dispersion_best_fit_calibration",
                                          v.get("dispersion_calibration")),
@@ -231,13 +237,15 @@ def write_table_page(path: Path, result: dict, title: str, note: str = "",
             "verification_seeds", "tss_before",
             "tss_after", "tss_reduction", "tss_noise_floor", "tss_excess_reduction",
             "tss_stated_model", "tss_reduction_stated_model",
-            "chi2_before_held_out", "chi2_after_held_out", "further_effect", "simulator_runs",
+            "chi2_before_held_out", "chi2_after_held_out", "chi2_after_calibration_dynamics",
+            "chi2_calibration_dynamics_stated_model", "further_effect", "simulator_runs",
             "wall_seconds")
     heads = ("case", "true", "true θ", "named", "θ", "seeds per calibration point",
              "seeds of the twin before and after", "TSS before",
              "TSS after", "reduction", "TSS noise floor", "excess over the floor closed",
              "TSS of the truth at the verification's seeds", "its reduction",
-             "χ² held out before", "χ² after", "further effect after the calibration", "runs",
+             "χ² held out before", "χ² after", "χ² on the calibration dynamics, after",
+             "the truth's", "further effect after the calibration", "runs",
              "wall s", "calibration met")
     link = lambda name: (f"<a href='{html.escape(links[name])}'>{html.escape(name)}</a>"
                          if links and name in links else html.escape(name))

@@ -685,8 +685,9 @@ def test_a_stated_model_at_the_calibrated_point_is_scored_from_its_runs_without_
     runs' names -- is the calibrated twin: it is scored from the calibration's own runs,
     whichever name they were made under (the signature run's, where the best point is the
     probe), and runs_at is not called; its held-out TSS is that twin's, computed here by hand
-    (the slice-mean velocity's squared differences on the held-out dynamics). At another theta
-    it asks runs_at for runs. runs_at is a stand-in that records its calls: what is tested is
+    (the slice-mean velocity's squared differences on the held-out dynamics), and so is its chi2
+    on the calibration dynamics (every observable's, sigma 1). At another theta it asks
+    runs_at for runs. runs_at is a stand-in that records its calls: what is tested is
     which runs the scoring takes, not the simulator."""
     from types import SimpleNamespace
     rng = np.random.default_rng(3)
@@ -704,12 +705,15 @@ def test_a_stated_model_at_the_calibrated_point_is_scored_from_its_runs_without_
         return {"c1": [other]}
     c = next(c for c in discovery.candidates(load_config("test")) if c.name == "occlusion_scale")
     calibrated = (c.name, 0.2500004, {"c1": twin}, 2)
-    args = ([st], lambda s: held, {"c1": sigma}, 5.0)
+    args = ([st], lambda s: ~held, lambda s: held, {"c1": sigma}, 5.0)
     at = discovery._stated_model(c, 0.25, runs_at, {}, *args, calibrated)
     v = "mean_velocity_cm_s"
     tss = float(((twin.values[v] - meas.values[v])[:, held] ** 2).sum())
     assert calls == [] and at["runs"] == 2
     assert at["tss_total"] == pytest.approx(tss, abs=1e-6)
+    chi2_cal = sum(float(((twin.values[k] - meas.values[k])[:, ~held] ** 2).sum())
+                   for k in discovery.OBSERVABLES)
+    assert at["chi2_calibration_dynamics"] == pytest.approx(chi2_cal, abs=1e-3)
     off = discovery._stated_model(c, 0.3, runs_at, {}, *args, calibrated)
     assert calls == [0.3] and off["runs"] == 1
     assert off["tss_total"] == pytest.approx(
