@@ -109,15 +109,26 @@ def _mirrored_note(mirrored: dict) -> str:
             "the re-scored values.</p>")
 
 
-def _stated_note(stated: dict | None) -> str:
-    """A stated model's held-out score (discover(reference=...); the benchmark's truth)."""
+def _stated_note(stated: dict | None, chi2_after_cal: float | None = None) -> str:
+    """A stated model's held-out score (discover(reference=...); the benchmark's truth), and
+    its chi2 on the calibration dynamics beside the calibrated twin's (chi2_after_cal)."""
     if not stated:
         return ""
+    cal = (f" On the calibration dynamics, at the same seeds, it scores χ² "
+           f"{stated['chi2_calibration_dynamics']:.4g} against the calibrated twin's "
+           f"{chi2_after_cal:.4g}: "
+           + ("the calibration's data prefer the calibrated point: a calibration by their χ² "
+              "would not choose the stated one." if chi2_after_cal <= stated[
+                  "chi2_calibration_dynamics"] else
+              "the calibration's data prefer the stated model: the calibration missed their "
+              "minimum.")
+           if chi2_after_cal is not None and "chi2_calibration_dynamics" in stated else "")
     return (f"<p>Stated model {html.escape(stated['effect'])} at θ = {stated['theta']:.5g}, "
-            "run at the calibration's seeds and numerics: TSS "
+            "run at the verification's seeds and the calibration's numerics: TSS "
             f"{stated['tss_total']:.4g} cm²/s², χ² {stated['chi2_held_out']:.4g} on the same "
             "held-out dynamics. Where it is the truth, this is the TSS a perfect calibration "
-            "leaves on this data set, one realisation of what the noise floor estimates.</p>")
+            f"leaves on this data set, one realisation of what the noise floor estimates.{cal}"
+            "</p>")
 
 
 def _further_note(further: dict | None, effect: str) -> str:
@@ -187,7 +198,7 @@ def write_page(path: Path, verdict: dict, states, after: dict, before: dict) -> 
         f"{verdict['method'].get('replicates', 1)} replicate(s) and the scanner's noise — is "
         f"{verdict['tss_noise_floor_total']:.4g} cm²/s²: a gap at the floor cannot shrink "
         "further, whatever the model.</p>",
-        _stated_note(verdict.get("stated_model")),
+        _stated_note(verdict.get("stated_model"), verdict.get("chi2_after_calibration_dynamics")),
         "<h2>1. Where they disagree</h2>",
         "<p>χ² per degree of freedom of the standardised residual (measurement − twin) / σ, by "
         "segment, phase of the wave at that segment, observable and slice region; flagged "

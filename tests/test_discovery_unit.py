@@ -718,3 +718,18 @@ def test_a_stated_model_at_the_calibrated_point_is_scored_from_its_runs_without_
     assert calls == [0.3] and off["runs"] == 1
     assert off["tss_total"] == pytest.approx(
         float(((other.values[v] - meas.values[v])[:, held] ** 2).sum()), abs=1e-6)
+
+
+def test_the_stated_models_note_says_which_point_the_calibration_dynamics_prefer():
+    """The report's note on a stated model (the benchmark's truth) sets its chi2 on the
+    calibration dynamics beside the calibrated twin's and says which the calibration's data
+    prefer, by the smaller chi2 (measured 2026-12-25, quick occlusion x 1.15: the calibrated
+    +0.129 27.2, the truth +0.15 29.5); without the figures it says nothing of it."""
+    from dcmdt.discovery_report import _stated_note
+    stated = {"effect": "occlusion_scale", "theta": 0.15, "tss_total": 0.0059,
+              "chi2_held_out": 24.5, "chi2_calibration_dynamics": 29.5}
+    assert "prefer the calibrated point" in _stated_note(stated, 27.2)
+    assert "missed their minimum" in _stated_note(stated, 31.0)
+    assert "calibration dynamics" not in _stated_note(stated, None)
+    old = {k: v for k, v in stated.items() if k != "chi2_calibration_dynamics"}
+    assert "calibration dynamics" not in _stated_note(old, 27.2)
