@@ -145,7 +145,8 @@ def test_a_stated_model_at_the_calibrated_theta_scores_as_the_calibrated_twin(
     """`discover(reference=...)` (benchmarks/discovery.py --stated-truth) scores a stated model
     at the verification's seeds and the calibration's numerics: stated at the calibrated theta,
     it is the calibrated twin, run for run, so it reuses the verification's runs (no new run)
-    and scores its held-out TSS and chi2 exactly; the verdict is otherwise the same."""
+    and scores its held-out TSS and chi2, and its chi2 on the calibration dynamics, exactly;
+    the verdict is otherwise the same."""
     from dcmdt import discovery
     case = next(c for c in CASES if c.name == CALIBRATED[0])
     first = scored[case.name]
@@ -157,4 +158,6 @@ def test_a_stated_model_at_the_calibrated_theta_scores_as_the_calibrated_twin(
     assert stated["effect"] == first["named"] and stated["runs"] == again["verification_seeds"]
     assert stated["tss_total"] == pytest.approx(again["tss_after_total"], abs=2e-6), stated
     assert stated["chi2_held_out"] == pytest.approx(again["chi2_after_held_out"], abs=0.01)
+    assert stated["chi2_calibration_dynamics"] == pytest.approx(
+        again["chi2_after_calibration_dynamics"], abs=0.01)
     assert (again["effect"], again["parameters"]["theta"]) == (first["named"], first["theta"])
