@@ -82,7 +82,13 @@ DEVIATIONS = [
      "by nothing below the level, creeps further (the standing wave at 0.21x theory at "
      "2.35 mm), and at the quick resolution its fluid stands 3.0-3.9 mm off the wall, at or "
      "beyond the no-slip drag's 3.0 mm reach, so it is not the default (docs/engine.md "
-     "section 7, \"A fluid uniform at rest\" and \"The fluid's contact with the wall\")."),
+     "section 7, \"A fluid uniform at rest\" and \"The fluid's contact with the wall\"). "
+     "A wall that fills the kernel (numerics.consistent.wall_fill_reach_over_spacing, 2 at "
+     "the paper's resolution) brings that fluid to the wall, but doubling c0 then lowers "
+     "segment 2's contraction-mean bottom-wall shear by 29 % (3.9 standard errors, three "
+     "seeds), its first layer 0.7 mm closer to the wall at c0 = 10; the velocity peaks move "
+     "by <= 3.8 % but segment 2's backflow (+7.1 %): not the default either (docs/engine.md "
+     "section 7, \"A wall that fills the kernel\")."),
     ("Free surface", "The hydrostatic subtraction's level is the fluid's initial free surface: "
      "a trough below it keeps the weight of the fluid that has left it, and gravity does not "
      "lift it back. A standing gravity wave at the paper's 2.35 mm creeps instead of "
