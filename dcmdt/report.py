@@ -86,7 +86,8 @@ DEVIATIONS = [
      "A wall that fills the kernel (numerics.consistent.wall_fill_reach_over_spacing, 2 at "
      "the paper's resolution) brings that fluid to the wall, but doubling c0 then lowers "
      "segment 2's contraction-mean bottom-wall shear by 29 % (3.9 standard errors, three "
-     "seeds; -17 % in one seed started from c0 = 5's settled packing); the velocity peaks move "
+     "seeds; -17 and -18 % in two seeds started from c0 = 5's settled packing); the velocity "
+     "peaks move "
      "by <= 3.8 % but segment 2's backflow (+7.1 %): not the default either (docs/engine.md "
      "section 7, \"A wall that fills the kernel\")."),
     ("Free surface", "The hydrostatic subtraction's level is the fluid's initial free surface: "
