@@ -114,15 +114,15 @@ def _stated_note(stated: dict | None, chi2_after_cal: float | None = None) -> st
     its chi2 on the calibration dynamics beside the calibrated twin's (chi2_after_cal)."""
     if not stated:
         return ""
-    cal = (f" On the calibration dynamics, at the same seeds, it scores χ² "
-           f"{stated['chi2_calibration_dynamics']:.4g} against the calibrated twin's "
-           f"{chi2_after_cal:.4g}: "
-           + ("the calibration's data prefer the calibrated point: a calibration by their χ² "
-              "would not choose the stated one." if chi2_after_cal <= stated[
-                  "chi2_calibration_dynamics"] else
-              "the calibration's data prefer the stated model: the calibration missed their "
-              "minimum.")
-           if chi2_after_cal is not None and "chi2_calibration_dynamics" in stated else "")
+    cal = ""
+    chi2_stated = stated.get("chi2_calibration_dynamics")
+    if chi2_after_cal is not None and chi2_stated is not None:
+        prefer = ("the calibration's data prefer the calibrated point: a calibration by their "
+                  "χ² would not choose the stated one." if chi2_after_cal <= chi2_stated else
+                  "the calibration's data prefer the stated model: the calibration missed their "
+                  "minimum.")
+        cal = (f" On the calibration dynamics, at the same seeds, it scores χ² "
+               f"{chi2_stated:.4g} against the calibrated twin's {chi2_after_cal:.4g}: {prefer}")
     return (f"<p>Stated model {html.escape(stated['effect'])} at θ = {stated['theta']:.5g}, "
             "run at the verification's seeds and the calibration's numerics: TSS "
             f"{stated['tss_total']:.4g} cm²/s², χ² {stated['chi2_held_out']:.4g} on the same "

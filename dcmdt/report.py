@@ -87,8 +87,8 @@ DEVIATIONS = [
      "the paper's resolution) brings that fluid to the wall, but doubling c0 then lowers "
      "segment 2's contraction-mean bottom-wall shear by 29 % (3.9 standard errors, three "
      "seeds; -17 and -18 % in two seeds started from c0 = 5's settled packing); the velocity "
-     "peaks move "
-     "by <= 3.8 % but segment 2's backflow (+7.1 %): not the default either (docs/engine.md "
+     "peaks move by <= 3.8 % but segment 2's backflow (+7.1 %): not the default either "
+     "(docs/engine.md "
      "section 7, \"A wall that fills the kernel\")."),
     ("Free surface", "The hydrostatic subtraction's level is the fluid's initial free surface: "
      "a trough below it keeps the weight of the fluid that has left it, and gravity does not "
